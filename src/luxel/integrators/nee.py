@@ -5,6 +5,14 @@ point or direction on it is sampled, and the contribution is weighted with Veach
 heuristic against the BSDF-sampling strategy that the caller also uses (Veach 1997,
 ch. 9; pbrt-v4 13.4, ``SampleLd``). The BSDF half is evaluated where a BSDF-sampled ray
 hits an emitter (:func:`emitter_mis_weight`).
+
+Shadow rays run between two offset points, as pbrt-v4's ``SpawnRayTo``: from the shading
+point pushed off its surface to the sampled point pushed off the light's surface, both
+toward each other. Testing the segment from the offset origin along the sampled
+direction up to the sampled distance instead is wrong near a curved light's
+silhouette: the offset moves the ray sideways, and a ray that grazes the sphere then
+meets it up to sqrt(2 r eps) before the sampled point. That dimmed a wall lit by sphere
+lights by 0.5 % (veach-mis; ``tests/luxel/integrators/test_lights_in_scenes.py``).
 """
 
 from __future__ import annotations
@@ -51,7 +59,7 @@ def sample_direct(
     if light < 0 or pmf == 0.0:
         return (0.0, 0.0, 0.0)
     u1, u2 = sample_2d(skind, seed, pixel, index, dim + 1, spp)
-    wi, Li, pdf, dist, is_delta = sample_li(scene, light, p, u1, u2)
+    wi, Li, pdf, dist, is_delta, n_light = sample_li(scene, light, p, u1, u2)
     if pdf == 0.0 or is_black(Li):
         return (0.0, 0.0, 0.0)
     wi_local = to_local(wi, s, t, n)
@@ -60,13 +68,7 @@ def sample_direct(
         return (0.0, 0.0, 0.0)
     if sides_disagree(wi, to_world(wo_local, s, t, n), ng, wi_local, wo_local):
         return (0.0, 0.0, 0.0)
-    origin = spawn_origin(p, ng, wi)
-    if math.isinf(dist):
-        tmax = math.inf
-    else:
-        # The far end was sampled on the light: stop just short of it.
-        tmax = dist * (1.0 - 1e-4)
-    if intersect_any(scene, origin, wi, 0.0, tmax):
+    if _occluded(scene, p, ng, wi, dist, n_light):
         return (0.0, 0.0, 0.0)
     light_pdf = pmf * pdf
     cos_i = abs(wi_local[2])
@@ -76,6 +78,24 @@ def sample_direct(
         w = power_heuristic(light_pdf, bsdf_pdf(tag, params, base, wo_local, wi_local))
     k = cos_i * w / light_pdf
     return (f[0] * Li[0] * k, f[1] * Li[1] * k, f[2] * Li[2] * k)
+
+
+#: Fraction of the offset segment left untested at its far end (pbrt-v4's ShadowEpsilon).
+SHADOW_EPSILON = 1e-4
+
+
+@device
+def _occluded(scene, p, ng, wi, dist, n_light):
+    """Whether anything blocks the light sampled along ``wi`` at ``dist`` from ``p``."""
+    origin = spawn_origin(p, ng, wi)
+    if math.isinf(dist):
+        return intersect_any(scene, origin, wi, 0.0, math.inf)
+    target = (p[0] + dist * wi[0], p[1] + dist * wi[1], p[2] + dist * wi[2])
+    if n_light[0] != 0.0 or n_light[1] != 0.0 or n_light[2] != 0.0:
+        target = spawn_origin(target, n_light, (-wi[0], -wi[1], -wi[2]))
+    # The unnormalised direction puts the target at t = 1.
+    d = (target[0] - origin[0], target[1] - origin[1], target[2] - origin[2])
+    return intersect_any(scene, origin, d, 0.0, 1.0 - SHADOW_EPSILON)
 
 
 @device

@@ -30,7 +30,7 @@ Light selection (pbrt-v4 12.6, power light sampler)
 
 Kernel side (the integrators call exactly these)
     ``select_light(scene, u) -> (light, pmf)``, ``light_pmf(scene, light)``,
-    ``sample_li(scene, light, p, u1, u2) -> (wi, Li, pdf, dist, is_delta)``,
+    ``sample_li(scene, light, p, u1, u2) -> (wi, Li, pdf, dist, is_delta, n_light)``,
     ``area_pdf(scene, light, p, wi, t, n_light)``, ``area_Le(scene, light, n_light, w)``,
     ``env_Le(scene, d)``, ``env_pdf(scene, d)``. Pdfs are per unit solid angle and never
     include the selection pmf; a returned pdf of 0 marks a sample to skip.
@@ -271,11 +271,13 @@ def sample_li(scene, light, p, u1, u2):
 
     Returns
     -------
-    (wi, Li, pdf, dist, is_delta)
+    (wi, Li, pdf, dist, is_delta, n_light)
         Unit direction toward the light, the radiance arriving along it, the pdf per
         unit solid angle (without the selection pmf; 1 for delta lights, 0 marks a
-        sample to skip), the distance to the sampled point (inf for environments;
-        the caller offsets its shadow ray) and whether the light is a delta light.
+        sample to skip), the distance to the sampled point (inf for environments),
+        whether the light is a delta light, and the light surface's unit normal at
+        the point (either orientation; ``NO_NORMAL`` for lights without a surface),
+        with which the caller lifts its shadow ray's end off the light.
     """
     tag = scene.light_type[light]
     if tag == LIGHT_AREA:

@@ -224,16 +224,16 @@ def _to_solid_angle(params, p, q, ng, pdf_area):
     d = sub(q, p)
     dist2 = dot(d, d)
     if dist2 == 0.0:
-        return (0.0, 0.0, 1.0), (0.0, 0.0, 0.0), 0.0, 0.0, False
+        return (0.0, 0.0, 1.0), (0.0, 0.0, 0.0), 0.0, 0.0, False, ng
     dist = math.sqrt(dist2)
     wi = scale(d, 1.0 / dist)
     cos_l = abs(dot(ng, wi))
     if cos_l == 0.0:
-        return wi, (0.0, 0.0, 0.0), 0.0, dist, False
+        return wi, (0.0, 0.0, 0.0), 0.0, dist, False, ng
     pdf = pdf_area * dist2 / cos_l
     if _emits_toward(params, ng, (-wi[0], -wi[1], -wi[2])):
-        return wi, (params[0], params[1], params[2]), pdf, dist, False
-    return wi, (0.0, 0.0, 0.0), pdf, dist, False
+        return wi, (params[0], params[1], params[2]), pdf, dist, False, ng
+    return wi, (0.0, 0.0, 0.0), pdf, dist, False, ng
 
 
 #: Points closer than this (relative) to a sphere light's surface count as on it.
@@ -292,8 +292,8 @@ def _sample_sphere(scene, light, p, u1, u2):
         n = (-n[0], -n[1], -n[2])
     pdf = uniform_cone_pdf(cos_max)
     if _emits_toward(params, n, (-wi[0], -wi[1], -wi[2])):
-        return wi, (params[0], params[1], params[2]), pdf, dist, False
-    return wi, (0.0, 0.0, 0.0), pdf, dist, False
+        return wi, (params[0], params[1], params[2]), pdf, dist, False, n
+    return wi, (0.0, 0.0, 0.0), pdf, dist, False, n
 
 
 @device
@@ -302,10 +302,11 @@ def area_light_sample_li(scene, light, p, u1, u2):
 
     Returns
     -------
-    (wi, Li, pdf, dist, is_delta)
+    (wi, Li, pdf, dist, is_delta, n_light)
         Unit direction toward the point, its radiance toward ``p`` ((0, 0, 0) if a
         one-sided light faces away), the solid-angle pdf (0 marks an unusable sample:
-        ``p`` on the light or a grazing point), the distance and False.
+        ``p`` on the light or a grazing point), the distance, False, and the light's
+        unit geometric normal at the point (either orientation).
     """
     if scene.light_iparams[light, 3] >= 0:
         return _sample_sphere(scene, light, p, u1, u2)

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from luxel.errors import LuxelError
-from luxel.scene.data import LIGHT_PARAMS
+from luxel.scene.data import LIGHT_PARAMS, NO_NORMAL
 from luxel.util.jit import device
 from luxel.util.sampling import INV_4PI, sample_uniform_sphere
 
@@ -105,10 +105,10 @@ def compile_constant(
 
 @device
 def constant_sample_li(scene, light, u1, u2):
-    """A uniform direction on the sphere: (wi, L, 1 / 4 pi, inf, False)."""
+    """A uniform direction on the sphere: (wi, L, 1 / 4 pi, inf, False, NO_NORMAL)."""
     row = scene.light_params[light]
     wi = sample_uniform_sphere(u1, u2)
-    return wi, (row[0], row[1], row[2]), INV_4PI, math.inf, False
+    return wi, (row[0], row[1], row[2]), INV_4PI, math.inf, False, NO_NORMAL
 
 
 @device

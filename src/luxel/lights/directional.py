@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from luxel.lights.validation import nonnegative, unit_vector, vec3
-from luxel.scene.data import LIGHT_PARAMS
+from luxel.scene.data import LIGHT_PARAMS, NO_NORMAL
 from luxel.util.jit import device
 
 __all__ = ["DirectionalLight", "compile_directional", "directional_light_sample_li"]
@@ -91,6 +91,13 @@ def compile_directional(
 
 @device
 def directional_light_sample_li(scene, light):
-    """``(wi, E, 1.0, inf, True)``: the light's fixed direction and irradiance."""
+    """``(wi, E, 1.0, inf, True, NO_NORMAL)``: the fixed direction and irradiance."""
     row = scene.light_params[light]
-    return (row[0], row[1], row[2]), (row[3], row[4], row[5]), 1.0, math.inf, True
+    return (
+        (row[0], row[1], row[2]),
+        (row[3], row[4], row[5]),
+        1.0,
+        math.inf,
+        True,
+        NO_NORMAL,
+    )

@@ -46,7 +46,7 @@ import numpy as np
 
 from luxel.errors import LuxelError
 from luxel.lights.constant import environment_power
-from luxel.scene.data import LIGHT_PARAMS
+from luxel.scene.data import LIGHT_PARAMS, NO_NORMAL
 from luxel.util.distribution import build_cdf_2d, continuous_2d_pdf, sample_continuous_2d
 from luxel.util.jit import device
 
@@ -208,7 +208,10 @@ def _texel(image, s, u, v):
 
 @device
 def envmap_sample_li(scene, light, u1, u2):
-    """An importance-sampled direction: (wi, Le, pdf, inf, False); pdf 0 if unusable."""
+    """An importance-sampled direction: (wi, Le, pdf, inf, False, NO_NORMAL).
+
+    The pdf is 0 for an unusable sample.
+    """
     row = scene.light_params[light]
     u, v, pdf_uv = sample_continuous_2d(
         scene.env_marginal_cdf, scene.env_conditional_cdf, u1, u2
@@ -216,9 +219,10 @@ def envmap_sample_li(scene, light, u1, u2):
     d = uv_to_direction(u, v)
     sin_t = math.sin(math.pi * v)
     if pdf_uv == 0.0 or sin_t <= 0.0:
-        return _to_world(row, d), (0.0, 0.0, 0.0), 0.0, math.inf, False
+        return _to_world(row, d), (0.0, 0.0, 0.0), 0.0, math.inf, False, NO_NORMAL
     Le = _texel(scene.env_image, row[9], u, v)
-    return _to_world(row, d), Le, pdf_uv * _INV_2PI2 / sin_t, math.inf, False
+    pdf = pdf_uv * _INV_2PI2 / sin_t
+    return _to_world(row, d), Le, pdf, math.inf, False, NO_NORMAL
 
 
 @device

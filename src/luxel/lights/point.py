@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from luxel.lights.validation import nonnegative, vec3
-from luxel.scene.data import LIGHT_PARAMS
+from luxel.scene.data import LIGHT_PARAMS, NO_NORMAL
 from luxel.util.jit import device
 
 __all__ = ["PointLight", "compile_point", "point_light_sample_li"]
@@ -76,7 +76,8 @@ def compile_point(light: PointLight) -> tuple[np.ndarray, np.ndarray, float]:
 
 @device
 def point_light_sample_li(scene, light, p):
-    """Direction, radiance ``I / dist^2``, pdf 1, distance and True (a delta light).
+    """Direction, radiance ``I / dist^2``, pdf 1, distance, True (a delta light) and
+    ``NO_NORMAL`` (a point has no surface).
 
     ``p`` at the light's position gives pdf 0 (no usable sample).
     """
@@ -84,9 +85,9 @@ def point_light_sample_li(scene, light, p):
     d = (row[0] - p[0], row[1] - p[1], row[2] - p[2])
     dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
     if dist2 == 0.0:
-        return (0.0, 0.0, 1.0), (0.0, 0.0, 0.0), 0.0, 0.0, True
+        return (0.0, 0.0, 1.0), (0.0, 0.0, 0.0), 0.0, 0.0, True, NO_NORMAL
     dist = math.sqrt(dist2)
     inv = 1.0 / dist
     wi = (d[0] * inv, d[1] * inv, d[2] * inv)
     inv2 = 1.0 / dist2
-    return wi, (row[3] * inv2, row[4] * inv2, row[5] * inv2), 1.0, dist, True
+    return wi, (row[3] * inv2, row[4] * inv2, row[5] * inv2), 1.0, dist, True, NO_NORMAL

@@ -137,17 +137,17 @@ def smoothstep(a, b, x):
 
 @device
 def spot_light_sample_li(scene, light, p):
-    """Direction, radiance ``I(theta) / dist^2``, pdf 1, distance and True.
+    """Direction, radiance ``I(theta) / dist^2``, pdf 1, distance, True, ``NO_NORMAL``.
 
     ``p`` at the light's position gives pdf 0 (no usable sample).
     """
     # The row starts like a point light's (position, intensity): sample it as one and
     # apply the cone's falloff.
-    wi, Li, pdf, dist, is_delta = point_light_sample_li(scene, light, p)
+    wi, Li, pdf, dist, is_delta, n_light = point_light_sample_li(scene, light, p)
     if pdf == 0.0:
-        return wi, Li, pdf, dist, is_delta
+        return wi, Li, pdf, dist, is_delta, n_light
     row = scene.light_params[light]
     # The light leaves along -wi; theta is measured from the cone's axis.
     cos_theta = -(wi[0] * row[7] + wi[1] * row[8] + wi[2] * row[9])
     k = smoothstep(row[10], row[11], cos_theta)
-    return wi, (Li[0] * k, Li[1] * k, Li[2] * k), pdf, dist, is_delta
+    return wi, (Li[0] * k, Li[1] * k, Li[2] * k), pdf, dist, is_delta, n_light

@@ -35,6 +35,9 @@ __all__ = [
 MAT_PARAMS = 16
 #: Width of one row of ``SceneData.light_params``.
 LIGHT_PARAMS = 16
+#: The ``n_light`` that ``sample_li`` returns for lights without a surface (points,
+#: directions, environments).
+NO_NORMAL = (0.0, 0.0, 0.0)
 #: Length of ``SceneData.camera``.
 CAMERA_PARAMS = 32
 

@@ -376,3 +376,65 @@ def test_environment_seen_by_camera_rays(look, rotate, scale, tmp_path):
     assert np.min(np.minimum(fu, 1 - fu)) > 1e-4 and np.min(np.minimum(fv, 1 - fv)) > 1e-4
     assert len(np.unique(expected.reshape(-1, 3), axis=0)) >= 3
     np.testing.assert_allclose(image.pixels, expected, rtol=1e-6)
+
+
+WALL_CAMERA = {"eye": [28.0, 3.5, 0.0], "look_at": [-5.0, 12.0, 3.0], "fov": 10}
+
+
+@pytest.mark.parametrize(
+    ("center", "radius", "radiance"),
+    [((0.0, 6.5, -2.8), 1.0, 7.6), ((0.0, 6.5, 2.7), 0.05, 3000.0)],
+)
+@pytest.mark.parametrize("integrator", ["direct", "path"])
+def test_sphere_light_on_a_wall_far_from_the_origin(center, radius, radiance, integrator):
+    """veach-mis's backdrop: a wall at x = -5 lit obliquely by one sphere light.
+
+    The closed form of a sphere fully above the horizon, E = pi L (r / d)^2 cos theta,
+    per pixel. Shadow rays that run from the offset origin along the sampled direction
+    (instead of to the offset point on the light) were blocked by the sphere itself
+    near its silhouette: 0.5 % too dark here, which this test resolves (error bar
+    below 0.1 %).
+    """
+    res = (12, 8)
+    scene = luxel.scene_from_dict(
+        {
+            "camera": WALL_CAMERA,
+            "film": {"resolution": list(res), "filter": POINT_FILTER},
+            "materials": {
+                "grey": {"type": "diffuse", "reflectance": 0.5},
+                "black": {"type": "diffuse", "reflectance": 0.0},
+            },
+            "shapes": [
+                {
+                    "type": "rectangle",
+                    "material": "grey",
+                    "transform": [
+                        {"scale": 30.0},
+                        {"rotate": [0, 1, 0], "angle": 90},
+                        {"translate": [-5.0, 0.0, 0.0]},
+                    ],
+                },
+                {
+                    "type": "sphere",
+                    "center": list(center),
+                    "radius": radius,
+                    "material": "black",
+                    "emission": [radiance] * 3,
+                },
+            ],
+        }
+    )
+    kw = {"max_depth": 2} if integrator == "path" else {}
+    image = luxel.render(scene, spp=256, integrator=integrator, seed=3, **kw)
+    d = pixel_rays(WALL_CAMERA, *res)
+    eye = np.asarray(WALL_CAMERA["eye"], float)
+    p = eye + ((-5.0 - eye[0]) / d[..., 0])[..., None] * d
+    to_c = np.asarray(center) - p
+    dist = np.linalg.norm(to_c, axis=-1)
+    cos = to_c[..., 0] / dist
+    assert np.all(np.arccos(cos) + np.arcsin(radius / dist) < math.pi / 2)
+    expected = 0.5 / math.pi * math.pi * radiance * (radius / dist) ** 2 * cos
+    rel = image.pixels[..., 0].astype(np.float64) / expected - 1.0
+    se = rel.std(ddof=1) / math.sqrt(rel.size)
+    assert se < 1e-3, se
+    assert abs(rel.mean()) < 4.0 * se + 2e-4, (rel.mean(), se)

@@ -35,7 +35,7 @@ def _sample_many(scene, light, p, u):
     delta = np.empty(n, np.bool_)
     pt = (p[0], p[1], p[2])
     for i in range(n):
-        w, L, pd, d, de = sample_li(scene, light, pt, u[i, 0], u[i, 1])
+        w, L, pd, d, de, _ = sample_li(scene, light, pt, u[i, 0], u[i, 1])
         for k in range(3):
             wi[i, k] = w[k]
             Li[i, k] = L[k]

@@ -19,7 +19,7 @@ def _plane_irradiance(scene, light, points, normal):
     out = np.empty((points.shape[0], 3))
     for i in range(points.shape[0]):
         p = (points[i, 0], points[i, 1], points[i, 2])
-        wi, Li, pdf, _, _ = sample_li(scene, light, p, 0.5, 0.5)
+        wi, Li, pdf, _, _, _ = sample_li(scene, light, p, 0.5, 0.5)
         cos = max(0.0, wi[0] * normal[0] + wi[1] * normal[1] + wi[2] * normal[2])
         for k in range(3):
             out[i, k] = Li[k] * cos / pdf
