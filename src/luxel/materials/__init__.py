@@ -14,7 +14,7 @@ type name        class               model                           delta?
 ``blinn_phong``  :class:`BlinnPhong` normalised Blinn-Phong + Lambert no
 ``mirror``       :class:`Mirror`     ideal specular reflection       yes
 ``dielectric``   :class:`Dielectric` smooth Fresnel interface        yes
-``conductor``    :class:`Conductor`  GGX metal, complex Fresnel      when alpha < 1e-3
+``conductor``    :class:`Conductor`  GGX/Beckmann metal, complex F    when alpha < 1e-3
 ================ =================== =============================== =================
 
 Kernel interface

@@ -1,8 +1,9 @@
-"""Rough conductor material (``conductor``): metals, GGX microfacets, complex-IOR Fresnel.
+"""Rough conductor material (``conductor``): metals, microfacets, complex-IOR Fresnel.
 
 f(wo, wi) = R F(wo.h) D(h) G2(wo, wi) / (4 |cos theta_o| |cos theta_i|), the microfacet
-BRDF of Walter et al. 2007 (eq. 20) with the GGX (Trowbridge-Reitz) distribution D, Smith
-height-correlated masking-shadowing G2 (see :mod:`luxel.materials.microfacet`) and the
+BRDF of Walter et al. 2007 (eq. 20) with the GGX (Trowbridge-Reitz) or Beckmann
+distribution D, Smith height-correlated masking-shadowing G2 (see
+:mod:`luxel.materials.microfacet`) and the
 exact unpolarised Fresnel reflectance F of a conductor with complex IOR eta + i k per RGB
 channel (pbrt-v4 chapter 9, ``FrComplex``). Two-sided. Only single scattering is
 modelled, so rough metals lose a little energy (the albedo is below 1, increasingly so as
@@ -16,8 +17,12 @@ eta : rgb or float, default from ``material``
     Real part of the IOR relative to the outside, > 0.
 k : rgb or float, default from ``material``
     Imaginary part (extinction coefficient), >= 0.
+distribution : {"ggx", "beckmann"}, default "ggx"
+    Microfacet normal distribution. GGX (pbrt-v4's only choice) has long tails around
+    highlights; Beckmann (Mitsuba 3's default for ``roughconductor``) falls off like a
+    Gaussian, so the same alpha gives a tighter halo.
 alpha : float, default 0.1
-    GGX width alpha >= 0 (not squared: a Disney/Unreal "roughness" r is alpha = r^2).
+    Width alpha >= 0 (not squared: a Disney/Unreal "roughness" r is alpha = r^2).
     Below ``SMOOTH_ALPHA`` = 1e-3 the conductor is a smooth, delta (mirror-like) surface.
 alpha_x, alpha_y : float, default ``alpha``
     Anisotropic widths along the local x (first tangent of the shading frame) and y axes.
@@ -28,14 +33,16 @@ specular_reflectance : rgb or float, default (1.0, 1.0, 1.0)
 
 Row layout (``mat_params[m]``)
     ``[0:3]`` specular_reflectance (replaced by the texture when there is one),
-    ``[3:6]`` eta, ``[6:9]`` k, ``[9]`` alpha_x, ``[10]`` alpha_y.
+    ``[3:6]`` eta, ``[6:9]`` k, ``[9]`` alpha_x, ``[10]`` alpha_y, ``[11]`` distribution
+    id (``microfacet.GGX`` / ``microfacet.BECKMANN``).
 
 Sampling
-    Microfacet normals from the distribution of visible normals (Heitz, "Sampling the GGX
-    Distribution of Visible Normals", JCGT 7(4), 2018), reflected: pdf =
-    D_wo(h) / (4 wo.h) = G1(wo) D(h) / (4 cos theta_o). Reflections below the horizon
-    are failed samples. In the smooth case, wi is the mirror direction with probability
-    1 and f = R F(cos theta_o) / |cos theta_i|.
+    GGX: microfacet normals from the distribution of visible normals (Heitz, "Sampling
+    the GGX Distribution of Visible Normals", JCGT 7(4), 2018), reflected: pdf =
+    D_wo(h) / (4 wo.h) = G1(wo) D(h) / (4 cos theta_o). Beckmann: normals from
+    D(h) cos theta_h (Walter et al. 2007, eq. 28), pdf = D(h) cos theta_h / (4 wo.h).
+    Reflections below the horizon are failed samples. In the smooth case, wi is the
+    mirror direction with probability 1 and f = R F(cos theta_o) / |cos theta_i|.
 
 Example
     ``{"type": "conductor", "material": "Au", "alpha": 0.05}``
@@ -51,12 +58,13 @@ import numpy as np
 from luxel.errors import LuxelError
 from luxel.materials.fresnel import fresnel_conductor
 from luxel.materials.microfacet import (
+    DISTRIBUTIONS,
     SMOOTH_ALPHA,
-    ggx_d,
-    ggx_g2,
     ggx_is_smooth,
-    ggx_sample_visible,
-    ggx_visible_pdf,
+    mf_d,
+    mf_g2,
+    mf_pdf,
+    mf_sample,
 )
 from luxel.scene.data import MAT_PARAMS
 from luxel.util.jit import device
@@ -95,7 +103,7 @@ METALS: dict[str, tuple[RGB, RGB]] = {
 
 @dataclass(frozen=True)
 class Conductor:
-    """GGX conductor; ``eta``/``k`` default to the ``material`` preset's values."""
+    """Microfacet conductor; ``eta``/``k`` default to the ``material`` preset's values."""
 
     material: str = "Cu"
     eta: RGB | None = None
@@ -104,6 +112,7 @@ class Conductor:
     alpha_x: float | None = None
     alpha_y: float | None = None
     specular_reflectance: RGB = (1.0, 1.0, 1.0)
+    distribution: str = "ggx"
 
     tag: ClassVar[int] = MAT_CONDUCTOR
 
@@ -124,6 +133,11 @@ class Conductor:
             eta = _rgb("eta", self.eta, lo=0.0, lo_open=True)
         if self.k is not None:
             k = _rgb("k", self.k)
+        if self.distribution not in DISTRIBUTIONS:
+            raise LuxelError(
+                f"unknown 'distribution' {self.distribution!r}; known: "
+                + ", ".join(DISTRIBUTIONS)
+            )
         alpha = _real("alpha", self.alpha, lo=0.0)
         ax = alpha if self.alpha_x is None else _real("alpha_x", self.alpha_x, lo=0.0)
         ay = alpha if self.alpha_y is None else _real("alpha_y", self.alpha_y, lo=0.0)
@@ -154,6 +168,7 @@ class Conductor:
             ax, ay = max(ax, MIN_ALPHA), max(ay, MIN_ALPHA)
         row[9] = ax
         row[10] = ay
+        row[11] = DISTRIBUTIONS[self.distribution]
         return row
 
 
@@ -171,10 +186,11 @@ def _eval_upper(params, base, wo, wi):
     """f for wo, wi both in the upper hemisphere, rough case."""
     ax = params[9]
     ay = params[10]
+    dist = int(params[11])
     h = normalize((wo[0] + wi[0], wo[1] + wi[1], wo[2] + wi[2]))
     woh = wo[0] * h[0] + wo[1] * h[1] + wo[2] * h[2]
     F = _fresnel_rgb(params, woh)
-    s = ggx_d(h, ax, ay) * ggx_g2(wo, wi, ax, ay) / (4.0 * wo[2] * wi[2])
+    s = mf_d(dist, h, ax, ay) * mf_g2(dist, wo, wi, ax, ay) / (4.0 * wo[2] * wi[2])
     return (base[0] * F[0] * s, base[1] * F[1] * s, base[2] * F[2] * s)
 
 
@@ -184,7 +200,7 @@ def _pdf_upper(params, wo, wi):
     woh = wo[0] * h[0] + wo[1] * h[1] + wo[2] * h[2]
     if woh <= 0.0:
         return 0.0
-    return ggx_visible_pdf(wo, h, params[9], params[10]) / (4.0 * woh)
+    return mf_pdf(int(params[11]), wo, h, params[9], params[10]) / (4.0 * woh)
 
 
 @device
@@ -216,8 +232,9 @@ def conductor_sample(params, base, wo, uc, u1, u2):
         f = (base[0] * F[0] * s, base[1] * F[1] * s, base[2] * F[2] * s)
         return (-wo[0], -wo[1], wo[2]), f, 1.0, True
     wo_up = (wo[0], wo[1], abs(wo[2]))
-    h = ggx_sample_visible(wo_up, params[9], params[10], u1, u2)
+    h = mf_sample(int(params[11]), wo_up, params[9], params[10], u1, u2)
     wi = reflect(wo_up, h)
+    # (A Beckmann normal facing away from wo reflects below the horizon too.)
     if wi[2] <= 0.0:
         return fail
     f = _eval_upper(params, base, wo_up, wi)

@@ -1,4 +1,4 @@
-"""The GGX (Trowbridge-Reitz) microfacet distribution, shared by the rough materials.
+"""Microfacet distributions (GGX / Trowbridge-Reitz and Beckmann) for the rough materials.
 
 All functions work in the local shading frame (macro-normal = +z) on directions in the
 upper hemisphere; callers mirror their directions to +z first. ``alpha_x`` and ``alpha_y``
@@ -20,14 +20,26 @@ Functions
     Sampling of the distribution of normals visible from ``wo``,
     D_wo(h) = G1(wo) max(0, wo.h) D(h) / wo.z (Heitz 2018, listing 1).
 ``ggx_is_smooth(alpha_x, alpha_y)``
-    True when the lobe is so narrow that it is treated as a delta (mirror).
+    True when the lobe is so narrow that it is treated as a delta (mirror); the same
+    threshold serves both distributions.
+``beckmann_d`` / ``beckmann_lambda`` / ``beckmann_sample`` / ``beckmann_pdf``
+    The Beckmann distribution D(h) = exp(-tan^2 theta_h (cos^2 phi / ax^2 + sin^2 phi /
+    ay^2)) / (pi ax ay cos^4 theta_h) (Walter et al. 2007, eq. 25), its exact Smith
+    Lambda (eq. 27 with the erf, not the rational fit), and sampling of D(h) cos theta_h
+    (eq. 28, anisotropic form), which is exact but, unlike visible-normal sampling,
+    wastes the samples whose microfacet faces away from ``wo``.
+``mf_d`` / ``mf_g2`` / ``mf_sample`` / ``mf_pdf``
+    Dispatch on the distribution id ``GGX`` / ``BECKMANN`` stored in a material's row.
+    ``mf_sample`` draws visible normals for GGX and D cos theta_h for Beckmann;
+    ``mf_pdf`` is the matching density of ``h`` in solid angle.
 
 References
 ----------
 E. Heitz, "Understanding the Masking-Shadowing Function in Microfacet-Based BRDFs",
 JCGT 3(2), 2014. E. Heitz, "Sampling the GGX Distribution of Visible Normals", JCGT 7(4),
 2018. B. Walter et al., "Microfacet Models for Refraction through Rough Surfaces", EGSR
-2007.
+2007. P. Beckmann and A. Spizzichino, "The Scattering of Electromagnetic Waves from Rough
+Surfaces", 1963.
 """
 
 from __future__ import annotations
@@ -39,6 +51,17 @@ from luxel.util.vecmath import cross, normalize
 
 __all__ = [
     "SMOOTH_ALPHA",
+    "GGX",
+    "BECKMANN",
+    "DISTRIBUTIONS",
+    "beckmann_d",
+    "beckmann_lambda",
+    "beckmann_sample",
+    "beckmann_pdf",
+    "mf_d",
+    "mf_g2",
+    "mf_sample",
+    "mf_pdf",
     "ggx_d",
     "ggx_lambda",
     "ggx_g1",
@@ -52,6 +75,12 @@ __all__ = [
 #: ``TrowbridgeReitzDistribution::EffectivelySmooth`` threshold. Narrower lobes overflow
 #: D in float64 and cannot be hit by light sampling anyway.
 SMOOTH_ALPHA = 1e-3
+
+#: Distribution ids, as stored in material rows.
+GGX = 0
+BECKMANN = 1
+#: Scene-file names of the distributions.
+DISTRIBUTIONS = {"ggx": GGX, "beckmann": BECKMANN}
 
 
 @device
@@ -130,3 +159,92 @@ def ggx_sample_visible(wo, alpha_x, alpha_y, u1, u2):
     )
     # Unstretch back to the ellipsoid configuration.
     return normalize((alpha_x * nh[0], alpha_y * nh[1], max(0.0, nh[2])))
+
+
+@device
+def beckmann_d(h, alpha_x, alpha_y):
+    """D(h) = exp(-(hx^2/ax^2 + hy^2/ay^2) / hz^2) / (pi ax ay hz^4) for h.z > 0."""
+    if h[2] <= 0.0:
+        return 0.0
+    z2 = h[2] * h[2]
+    x = h[0] / alpha_x
+    y = h[1] / alpha_y
+    return math.exp(-(x * x + y * y) / z2) / (math.pi * alpha_x * alpha_y * z2 * z2)
+
+
+@device
+def beckmann_lambda(w, alpha_x, alpha_y):
+    """Lambda(w) = (exp(-a^2) / (a sqrt(pi)) - erfc(a)) / 2, a = 1 / (alpha tan theta).
+
+    Walter et al. 2007, eq. 27 (G1 = 1 / (1 + Lambda)), written with erfc so that it
+    does not cancel to noise for directions near the normal; alpha is the width
+    projected on the direction's azimuth, as for GGX.
+    """
+    t = math.sqrt(alpha_x * alpha_x * w[0] * w[0] + alpha_y * alpha_y * w[1] * w[1])
+    if t == 0.0:
+        return 0.0
+    if w[2] == 0.0:
+        return math.inf
+    a = abs(w[2]) / t
+    return 0.5 * (math.exp(-a * a) / (a * math.sqrt(math.pi)) - math.erfc(a))
+
+
+@device
+def beckmann_sample(alpha_x, alpha_y, u1, u2):
+    """A normal h with density D(h) h.z (Walter et al. 2007, eq. 28, anisotropic).
+
+    The azimuth follows its marginal 1 / (2 pi ax ay (cos^2/ax^2 + sin^2/ay^2)) through
+    tan phi = (ay / ax) tan(2 pi u2); given phi, tan^2 theta / A is exponential with
+    A = 1 / (cos^2 phi / ax^2 + sin^2 phi / ay^2).
+    """
+    t = 2.0 * math.pi * u2
+    phi = math.atan2(alpha_y * math.sin(t), alpha_x * math.cos(t))
+    c = math.cos(phi)
+    s = math.sin(phi)
+    inv_a = c * c / (alpha_x * alpha_x) + s * s / (alpha_y * alpha_y)
+    tan2 = -math.log1p(-u1) / inv_a
+    cos_t = 1.0 / math.sqrt(1.0 + tan2)
+    sin_t = math.sqrt(max(0.0, 1.0 - cos_t * cos_t))
+    return (sin_t * c, sin_t * s, cos_t)
+
+
+@device
+def beckmann_pdf(h, alpha_x, alpha_y):
+    """Density of ``beckmann_sample`` in solid angle of ``h``."""
+    return beckmann_d(h, alpha_x, alpha_y) * max(h[2], 0.0)
+
+
+@device
+def mf_d(dist, h, alpha_x, alpha_y):
+    if dist == BECKMANN:
+        return beckmann_d(h, alpha_x, alpha_y)
+    return ggx_d(h, alpha_x, alpha_y)
+
+
+@device
+def mf_g2(dist, wo, wi, alpha_x, alpha_y):
+    """Height-correlated Smith G2 = 1 / (1 + Lambda(wo) + Lambda(wi)) of either D."""
+    if dist == BECKMANN:
+        lam = beckmann_lambda(wo, alpha_x, alpha_y) + beckmann_lambda(
+            wi, alpha_x, alpha_y
+        )
+        return 1.0 / (1.0 + lam)
+    return ggx_g2(wo, wi, alpha_x, alpha_y)
+
+
+@device
+def mf_sample(dist, wo, alpha_x, alpha_y, u1, u2):
+    """A microfacet normal for ``wo`` (``wo.z > 0``); its density is ``mf_pdf``."""
+    if dist == BECKMANN:
+        return beckmann_sample(alpha_x, alpha_y, u1, u2)
+    return ggx_sample_visible(wo, alpha_x, alpha_y, u1, u2)
+
+
+@device
+def mf_pdf(dist, wo, h, alpha_x, alpha_y):
+    """Density of ``mf_sample(dist, wo, ...)`` at ``h``, zero where ``wo.h <= 0``."""
+    if dist == BECKMANN:
+        if wo[0] * h[0] + wo[1] * h[1] + wo[2] * h[2] <= 0.0:
+            return 0.0
+        return beckmann_pdf(h, alpha_x, alpha_y)
+    return ggx_visible_pdf(wo, h, alpha_x, alpha_y)

@@ -1028,6 +1028,7 @@ class _Loader:
         eta = p.color("eta", 0.0) if p.has("eta") else None
         k = p.color("k", 0.0) if p.has("k") else None
         alpha_x = alpha_y = 0.0
+        distribution = "ggx"
         if kind == "roughconductor":
             distribution = p.string("distribution", "beckmann")
             if distribution not in ("beckmann", "ggx"):
@@ -1038,11 +1039,6 @@ class _Loader:
                 alpha_y = p.float("alpha_v", 0.1)
             else:
                 alpha_x = alpha_y = p.float("alpha", 0.1)
-            if distribution == "beckmann":
-                node.warn(
-                    f"Beckmann distribution rendered as GGX with the same alpha "
-                    f"({alpha_x:g}, {alpha_y:g})"
-                )
         if eta is None and k is None and preset == "none":
             # Mitsuba's "none": eta 0, k 1, a perfect mirror.
             if alpha_x == 0.0 and alpha_y == 0.0:
@@ -1068,6 +1064,7 @@ class _Loader:
                 alpha_x=alpha_x,
                 alpha_y=alpha_y,
                 specular_reflectance=spec,
+                distribution=distribution,
             ),
             tex,
         )

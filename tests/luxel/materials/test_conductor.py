@@ -1,4 +1,5 @@
-"""Rough conductor: chi-square of VNDF sampling, furnace, reciprocity, metal presets."""
+"""Rough conductor: chi-square of its sampling (GGX visible normals, Beckmann D cos),
+furnace, reciprocity, metal presets."""
 
 from __future__ import annotations
 
@@ -12,7 +13,13 @@ from luxel.errors import LuxelError
 from luxel.materials import MAT_CONDUCTOR, Conductor, bsdf_is_delta
 from luxel.materials.conductor import METALS
 from luxel.materials.fresnel import fresnel_conductor
-from luxel.materials.microfacet import SMOOTH_ALPHA, ggx_d, ggx_g2
+from luxel.materials.microfacet import (
+    SMOOTH_ALPHA,
+    beckmann_d,
+    beckmann_lambda,
+    ggx_d,
+    ggx_g2,
+)
 
 # A conductor that reflects (almost) everything at every angle: F ~ 1.
 PERFECT = {"eta": 1e-4, "k": 1e4}
@@ -50,32 +57,76 @@ CHI2_CASES = [
 ]
 
 
+@pytest.mark.parametrize("dist", ["ggx", "beckmann"])
 @pytest.mark.parametrize(("ax", "ay", "theta"), CHI2_CASES)
-def test_chi2_sampling_matches_pdf(bk, ax, ay, theta):
-    m = Conductor(material="Cu", alpha_x=ax, alpha_y=ay)
+def test_chi2_sampling_matches_pdf(bk, ax, ay, theta, dist):
+    m = Conductor(material="Cu", alpha_x=ax, alpha_y=ay, distribution=dist)
     assert bk.chi2_pvalue(m, bk.direction(theta)) > bk.P_MIN
 
 
+@pytest.mark.parametrize("dist", ["ggx", "beckmann"])
 @pytest.mark.parametrize(("ax", "ay", "theta"), CHI2_CASES)
-def test_sample_returns_eval_and_pdf(bk, ax, ay, theta):
+def test_sample_returns_eval_and_pdf(bk, ax, ay, theta, dist):
     bk.assert_sample_consistent(
-        Conductor(material="Al", alpha_x=ax, alpha_y=ay), bk.direction(theta)
+        Conductor(material="Al", alpha_x=ax, alpha_y=ay, distribution=dist),
+        bk.direction(theta),
     )
 
 
-def reference_albedo_at_normal_incidence(alpha: float) -> float:
+def test_beckmann_eval_closed_form(bk):
+    m = Conductor(material="Ag", alpha=0.2, distribution="beckmann")
+    wo = bk.direction(55.0)
+    wi = bk.uniform_sphere(300, np.random.default_rng(2))
+    f = bk.evaluate(m, wo, wi)
+    for w, fw in zip(wi, f, strict=True):
+        if w[2] <= 0.0:
+            assert np.all(fw == 0.0)
+            continue
+        h = (wo + w) / np.linalg.norm(wo + w)
+        lam = beckmann_lambda(tuple(wo), 0.2, 0.2) + beckmann_lambda(tuple(w), 0.2, 0.2)
+        s = beckmann_d(tuple(h), 0.2, 0.2) / (1.0 + lam) / (4.0 * wo[2] * w[2])
+        F = [fresnel_conductor(float(h @ wo), m.eta[c], m.k[c]) for c in range(3)]
+        np.testing.assert_allclose(fw, np.array(F) * s, rtol=1e-10)
+
+
+def test_beckmann_is_tighter_than_ggx_away_from_the_highlight(bk):
+    """Same alpha: Beckmann's Gaussian tail is far below GGX's power-law tail."""
+    wo = bk.direction(30.0, 0.0)
+    far = np.array([[np.sin(np.radians(80.0)), 0.0, np.cos(np.radians(80.0))]])
+    ggx = bk.evaluate(Conductor(alpha=0.05), wo, far)
+    beck = bk.evaluate(Conductor(alpha=0.05, distribution="beckmann"), wo, far)
+    assert np.all(beck < 1e-6 * ggx)
+
+
+def reference_albedo_at_normal_incidence(alpha: float, dist: str = "ggx") -> float:
     """int D G2 / (4 cos theta_o) dwi for wo = +z and F = 1, by 1D quadrature.
 
-    At normal incidence theta_h = theta_i / 2; isotropic GGX and Smith written out here
-    (Walter et al. 2007, eq. 33 and 34; height-correlated G2 of Heitz 2014).
+    At normal incidence theta_h = theta_i / 2; isotropic D and Smith Lambda written out
+    here (Walter et al. 2007, eq. 33 and 34 for GGX, 25 and 27 for Beckmann;
+    height-correlated G2 of Heitz 2014).
     """
 
     def integrand(theta_i):
         t = theta_i / 2.0
-        d = 1.0 / (
-            math.pi * alpha**2 * math.cos(t) ** 4 * (1 + math.tan(t) ** 2 / alpha**2) ** 2
-        )
-        lam = 0.5 * (math.sqrt(1.0 + alpha**2 * math.tan(theta_i) ** 2) - 1.0)
+        if dist == "ggx":
+            d = 1.0 / (
+                math.pi
+                * alpha**2
+                * math.cos(t) ** 4
+                * (1 + math.tan(t) ** 2 / alpha**2) ** 2
+            )
+            lam = 0.5 * (math.sqrt(1.0 + alpha**2 * math.tan(theta_i) ** 2) - 1.0)
+        else:
+            d = math.exp(-(math.tan(t) ** 2) / alpha**2) / (
+                math.pi * alpha**2 * math.cos(t) ** 4
+            )
+            a = 1.0 / (alpha * math.tan(theta_i)) if theta_i > 0.0 else math.inf
+            lam = (
+                0.0
+                if a == math.inf
+                else 0.5 * (math.erf(a) - 1.0)
+                + math.exp(-a * a) / (2.0 * a * math.sqrt(math.pi))
+            )
         return 2.0 * math.pi * d / (4.0 * (1.0 + lam)) * math.sin(theta_i)
 
     value, _ = integrate.quad(
@@ -84,33 +135,36 @@ def reference_albedo_at_normal_incidence(alpha: float) -> float:
     return value
 
 
+@pytest.mark.parametrize("dist", ["ggx", "beckmann"])
 @pytest.mark.parametrize("alpha", [0.01, 0.1, 0.3, 0.6, 1.0])
-def test_white_furnace(bk, alpha):
-    m = Conductor(alpha=alpha, **PERFECT)
+def test_white_furnace(bk, alpha, dist):
+    m = Conductor(alpha=alpha, distribution=dist, **PERFECT)
     for theta in (0.0, 20.0, 40.0, 60.0, 75.0, 85.0, 89.0, 120.0):
         mean, err = bk.albedo_sampled(m, bk.direction(theta), 100_000, seed=int(theta))
         assert np.all(mean <= 1.0 + 4.0 * err)
         if theta == 0.0:
             # Single scattering loses energy, more with roughness: 0.988 at alpha 0.1,
             # 0.307 at alpha 1.
-            ref = reference_albedo_at_normal_incidence(alpha)
+            ref = reference_albedo_at_normal_incidence(alpha, dist)
             assert np.all(np.abs(mean - ref) < 4.0 * err + 1e-6)
 
 
+@pytest.mark.parametrize("dist", ["ggx", "beckmann"])
 @pytest.mark.parametrize("alpha", [0.3, 0.7])
 @pytest.mark.parametrize("theta", [0.0, 50.0, 80.0])
-def test_albedo_sampling_agrees_with_uniform_integration(bk, alpha, theta):
-    m = Conductor(material="Au", alpha=alpha)
+def test_albedo_sampling_agrees_with_uniform_integration(bk, alpha, theta, dist):
+    m = Conductor(material="Au", alpha=alpha, distribution=dist)
     wo = bk.direction(theta)
     a, ea = bk.albedo_sampled(m, wo, 100_000, seed=3)
     b, eb = bk.albedo_uniform(m, wo, 400_000, seed=4)
     assert np.all(np.abs(a - b) < 4.0 * np.hypot(ea, eb))
 
 
+@pytest.mark.parametrize("dist", ["ggx", "beckmann"])
 @pytest.mark.parametrize(("ax", "ay"), [(0.2, 0.2), (0.1, 0.6)])
-def test_reciprocity(bk, ax, ay):
+def test_reciprocity(bk, ax, ay, dist):
     rng = np.random.default_rng(5)
-    m = Conductor(material="Ag", alpha_x=ax, alpha_y=ay)
+    m = Conductor(material="Ag", alpha_x=ax, alpha_y=ay, distribution=dist)
     a = bk.uniform_sphere(200, rng)
     b = bk.uniform_sphere(200, rng)
     for wo, wi in zip(a, b, strict=True):
@@ -170,8 +224,11 @@ def test_dataclass():
     row = m.params()
     assert row.shape == (16,)
     np.testing.assert_array_equal(
-        row[0:11], [1, 1, 1, 0.2, 0.3, 0.4, 3.0, 2.5, 2.0, 0.2, 0.4]
+        row[0:12], [1, 1, 1, 0.2, 0.3, 0.4, 3.0, 2.5, 2.0, 0.2, 0.4, 0]
     )
+    assert Conductor(distribution="beckmann").params()[11] == 1
+    with pytest.raises(LuxelError, match="unknown 'distribution' 'phong'"):
+        Conductor(distribution="phong")
     with pytest.raises(LuxelError, match="unknown metal 'Unobtainium'"):
         Conductor(material="Unobtainium")
     with pytest.raises(LuxelError, match="'alpha' must be >= 0"):

@@ -373,12 +373,19 @@ def test_conductors(tmp_path):
         'value="3 2.5 2"/></bsdf>',
     ).material
     assert (m.alpha_x, m.alpha_y, m.eta, m.k) == (0.2, 0.05, (0.2, 0.9, 1.1), (3, 2.5, 2))
-    with pytest.warns(LuxelWarning, match="Beckmann distribution rendered as GGX"):
-        m = material(
-            tmp_path,
-            '<bsdf type="roughconductor"><string name="material" value="Al"/></bsdf>',
-        ).material
-    assert m.alpha == 0.1 and m.material == "Al"
+    assert m.distribution == "ggx"
+    # Mitsuba's default distribution is Beckmann, and luxel has it.
+    m = material(
+        tmp_path,
+        '<bsdf type="roughconductor"><string name="material" value="Al"/></bsdf>',
+    ).material
+    assert m.alpha == 0.1 and m.material == "Al" and m.distribution == "beckmann"
+    fails(
+        tmp_path,
+        '<shape type="cube"><bsdf type="roughconductor"><string name="distribution" '
+        'value="phong"/></bsdf></shape>',
+        "unknown distribution 'phong'",
+    )
     fails(
         tmp_path,
         '<shape type="cube"><bsdf type="conductor"><string name="material" '
