@@ -25,7 +25,16 @@ from luxel.peers import import_mitsuba
 
 
 def to_mitsuba(
-    scene: luxel.Scene, mi, distribution: str, width: int, height: int, spp, power=1.0
+    scene: luxel.Scene,
+    mi,
+    distribution: str,
+    width: int,
+    height: int,
+    spp,
+    power=1.0,
+    conductor_scale=1.0,
+    max_depth=None,
+    material_scale=None,
 ):
     cam = scene.camera.with_resolution((width, height))
     tan_x, tan_y = cam.tan_half_fov()
@@ -34,7 +43,11 @@ def to_mitsuba(
         "type": "scene",
         "integrator": {
             "type": "path",
-            "max_depth": int(scene.settings.integrator_options.get("max_depth", -1)),
+            "max_depth": int(
+                scene.settings.integrator_options.get("max_depth", -1)
+                if max_depth is None
+                else max_depth
+            ),
         },
         "sensor": {
             "type": "perspective",
@@ -51,20 +64,31 @@ def to_mitsuba(
         },
     }
 
+    scales = material_scale or {}
+
     def bsdf(name: str):
         entry = scene.materials[name]
         m = entry.material
+        scale = scales.get(name, conductor_scale if isinstance(m, Conductor) else 1.0)
         if isinstance(m, Diffuse) and entry.texture is not None:
             # luxel's texels are linear with row 0 at v = 1, as Mitsuba's bitmaps (raw).
-            bitmap = mi.Bitmap(np.array(entry.texture.texels, np.float32, copy=True))
             return {
                 "type": "diffuse",
-                "reflectance": {"type": "bitmap", "bitmap": bitmap, "raw": True},
+                "reflectance": {
+                    "type": "bitmap",
+                    "bitmap": mi.Bitmap(
+                        np.array(entry.texture.texels, np.float32) * scale
+                    ),
+                    "raw": True,
+                },
             }
         if isinstance(m, Diffuse):
             return {
                 "type": "diffuse",
-                "reflectance": {"type": "rgb", "value": m.reflectance},
+                "reflectance": {
+                    "type": "rgb",
+                    "value": [c * scale for c in m.reflectance],
+                },
             }
         if isinstance(m, Dielectric):
             return {"type": "dielectric", "int_ior": m.int_ior, "ext_ior": m.ext_ior}
@@ -76,6 +100,7 @@ def to_mitsuba(
                 "alpha_v": m.alpha_y**power,
                 "eta": {"type": "rgb", "value": m.eta},
                 "k": {"type": "rgb", "value": m.k},
+                "specular_reflectance": {"type": "rgb", "value": [scale] * 3},
             }
         raise SystemExit(f"material {name}: {type(m).__name__} not converted")
 
@@ -140,6 +165,27 @@ def main() -> None:
         default=1.0,
         help="render with alpha**POWER (a test of roughness conventions)",
     )
+    parser.add_argument(
+        "--conductor-scale",
+        type=float,
+        default=1.0,
+        help="multiply every conductor's reflectance by this (Tungsten's 'albedo')",
+    )
+    parser.add_argument(
+        "--max-depth",
+        type=int,
+        default=None,
+        help="path length in segments (luxel's and Mitsuba's convention); default: "
+        "the scene's",
+    )
+    parser.add_argument(
+        "--scale-material",
+        action="append",
+        default=[],
+        metavar="NAME=S",
+        help="multiply one named material's reflectance by S (repeatable; overrides "
+        "--conductor-scale for that material)",
+    )
     parser.add_argument("-o", "--output", type=Path, default=None)
     args = parser.parse_args()
     mi = import_mitsuba()
@@ -149,12 +195,22 @@ def main() -> None:
     w0, h0 = scene.camera.resolution
     height = round(args.width * h0 / w0)
     mscene = to_mitsuba(
-        scene, mi, args.distribution, args.width, height, args.spp, args.alpha_power
+        scene,
+        mi,
+        args.distribution,
+        args.width,
+        height,
+        args.spp,
+        args.alpha_power,
+        args.conductor_scale,
+        args.max_depth,
+        {k: float(v) for k, v in (a.split("=", 1) for a in args.scale_material)},
     )
     t0 = time.perf_counter()
     image = np.array(mi.render(mscene, spp=args.spp))[..., :3]
     print(
-        f"mitsuba {mi.variant()} {args.distribution} alpha^{args.alpha_power:g}: "
+        f"mitsuba {mi.variant()} {args.distribution} alpha^{args.alpha_power:g} "
+        f"conductor x{args.conductor_scale:g}: "
         f"{args.width}x{height} "
         f"{args.spp} spp in {time.perf_counter() - t0:.1f} s, mean (R G B) = "
         + " ".join(f"{c:.4f}" for c in image.mean(axis=(0, 1)))

@@ -246,7 +246,9 @@ def _build_parser() -> argparse.ArgumentParser:
         description="Render the pbrt-v4 and Mitsuba 3 scenes of the shared assets "
         "(Cornell box, Veach MIS, Veach Ajar) at a reduced resolution and print, per "
         "scene, luxel's image mean per channel, the reference's, their ratio and the "
-        "relative MSE after downsampling the reference to the same size.",
+        "relative MSE after downsampling the reference to the same size. Scenes whose "
+        "published file is not what their reference was rendered from are also "
+        "rendered with the differences put back (see docs/validation.md).",
     )
     v._sub = "validate"  # type: ignore[attr-defined]
     v.add_argument(
@@ -273,6 +275,14 @@ def _build_parser() -> argparse.ArgumentParser:
         "'pip install luxel[peers]')",
     )
     v.add_argument(
+        "--scene",
+        action="append",
+        default=None,
+        metavar="TEXT",
+        help="only the scenes whose name contains TEXT (repeatable), e.g. "
+        "--scene veach-mis",
+    )
+    v.add_argument(
         "-o",
         "--output",
         default=None,
@@ -286,11 +296,16 @@ def _validate(args: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.table import Table
 
-    from luxel.validate import validate
+    from luxel.validate import select_scenes, validate
 
     console = Console()
     results = validate(
-        args.assets, width=args.width, spp=args.spp, peer=args.peer, output=args.output
+        args.assets,
+        width=args.width,
+        spp=args.spp,
+        peer=args.peer,
+        output=args.output,
+        scenes=select_scenes(args.scene),
     )
     table = Table(title=f"luxel validate ({args.spp} spp)")
     table.add_column("scene", no_wrap=True)

@@ -13,6 +13,11 @@ it, so masking only the reference's emitter pixels would bias the means by a few
 
 With ``--peer mitsuba`` (``pip install "luxel[peers]"``), the Mitsuba 3 scenes are also
 rendered by Mitsuba at the same settings and compared.
+
+Two of the published pbrt-v4 files are not the scenes their Tungsten references were
+rendered from (``docs/validation.md`` shows how that was measured). Each is validated
+twice: as published, and with an ``adjust`` step that puts back what the conversion to
+pbrt-v4 lost, so that the remaining difference is luxel's.
 """
 
 from __future__ import annotations
@@ -20,24 +25,82 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from functools import partial
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from luxel.errors import LuxelError, LuxelWarning
 
-__all__ = ["ValidationScene", "ValidationResult", "SCENES", "validate", "default_assets"]
+if TYPE_CHECKING:
+    from luxel.scene.model import Scene
+
+__all__ = [
+    "ValidationScene",
+    "ValidationResult",
+    "SCENES",
+    "select_scenes",
+    "validate",
+    "default_assets",
+]
 
 
 @dataclass(frozen=True)
 class ValidationScene:
-    """A scene file and the reference image it is checked against (paths in assets/)."""
+    """A scene file and the reference image it is checked against (paths in assets/).
+
+    ``adjust``, when given, edits the loaded scene in place before it is rendered.
+    """
 
     name: str
     scene: str
     reference: str
     note: str = ""
+    adjust: Callable[[Scene], None] | None = None
+
+
+def _scale_conductors(scene: Scene, albedo: float, names=None, **fields) -> None:
+    from luxel.materials import Conductor
+
+    for name, entry in scene.materials.items():
+        if isinstance(entry.material, Conductor) and (names is None or name in names):
+            m = replace(entry.material, specular_reflectance=(albedo,) * 3, **fields)
+            scene.materials[name] = replace(entry, material=m)
+
+
+def _veach_mis_as_rendered(scene: Scene) -> None:
+    """Tungsten's veach-mis: direct light only, Beckmann plates of albedo 0.3.
+
+    Fitted to the reference, region by region (docs/validation.md): the highlights of
+    the two smoothest plates match within 1 % with exactly these three changes.
+    """
+    _scale_conductors(scene, 0.3, distribution="beckmann")
+    scene.settings.integrator_options["max_depth"] = 2
+
+
+def _veach_ajar_floor(scene: Scene, missing: float | None = None) -> None:
+    """The reference's floor is a checkerboard-textured conductor: its mean albedo 0.5.
+
+    ``missing``, when given, is the reflectance of the two surfaces whose textures are
+    not among the assets (the importer's fallback is 0.5): 0 and 1 bound what any
+    texture there could do to the image.
+    """
+    from luxel.materials import Diffuse
+
+    _scale_conductors(scene, 0.5, names={"Floor"})
+    if missing is not None:
+        for name in _AJAR_MISSING:
+            entry = scene.materials[name]
+            scene.materials[name] = replace(
+                entry, material=Diffuse(reflectance=(missing,) * 3), texture=None
+            )
+
+
+#: veach-ajar's materials whose image textures are missing from the assets.
+_AJAR_MISSING = ("Landscape", "Table")
 
 
 SCENES: tuple[ValidationScene, ...] = (
@@ -52,7 +115,20 @@ SCENES: tuple[ValidationScene, ...] = (
         "cornell-box-bitterli/TungstenRender.exr",
     ),
     ValidationScene(
-        "veach-mis (pbrt-v4)", "veach-mis/scene-v4.pbrt", "veach-mis/TungstenRender.exr"
+        "veach-mis (pbrt-v4)",
+        "veach-mis/scene-v4.pbrt",
+        "veach-mis/TungstenRender.exr",
+        note="the file as published; its reference was rendered from a different "
+        "scene (see the next row)",
+    ),
+    ValidationScene(
+        "veach-mis (as rendered)",
+        "veach-mis/scene-v4.pbrt",
+        "veach-mis/TungstenRender.exr",
+        note="with what the pbrt-v4 file lost: the reference has direct light only "
+        "(max depth 2) and Beckmann plates of albedo 0.3 (fitted per region, see "
+        "docs/validation.md)",
+        adjust=_veach_mis_as_rendered,
     ),
     ValidationScene(
         "veach-ajar (pbrt-v4)",
@@ -62,7 +138,41 @@ SCENES: tuple[ValidationScene, ...] = (
         "table); luxel falls back to a constant reflectance 0.5 for them, so those "
         "surfaces differ from the reference",
     ),
+    ValidationScene(
+        "veach-ajar (floor 0.5)",
+        "veach-ajar/scene-v4.pbrt",
+        "veach-ajar/TungstenRender.exr",
+        note="the reference's floor is a checkerboard (a texture on the conductor's "
+        "albedo that the pbrt-v4 file drops): here the floor's albedo is 0.5, the mean "
+        "of a black-and-white checker; the missing textures still differ",
+        adjust=_veach_ajar_floor,
+    ),
+    ValidationScene(
+        "veach-ajar (floor 0.5, missing 0)",
+        "veach-ajar/scene-v4.pbrt",
+        "veach-ajar/TungstenRender.exr",
+        note="lower bound: the two surfaces without their textures black",
+        adjust=partial(_veach_ajar_floor, missing=0.0),
+    ),
+    ValidationScene(
+        "veach-ajar (floor 0.5, missing 1)",
+        "veach-ajar/scene-v4.pbrt",
+        "veach-ajar/TungstenRender.exr",
+        note="upper bound: the two surfaces without their textures white",
+        adjust=partial(_veach_ajar_floor, missing=1.0),
+    ),
 )
+
+
+def select_scenes(patterns: list[str] | None) -> tuple[ValidationScene, ...]:
+    """The scenes of :data:`SCENES` whose name contains any of ``patterns`` (all: None)."""
+    if not patterns:
+        return SCENES
+    chosen = tuple(s for s in SCENES if any(p in s.name for p in patterns))
+    if not chosen:
+        names = ", ".join(s.name for s in SCENES)
+        raise LuxelError(f"no validation scene matches {patterns!r} (scenes: {names})")
+    return chosen
 
 
 @dataclass
@@ -177,6 +287,8 @@ def validate(
             warnings.simplefilter("always", LuxelWarning)
             try:
                 scene = luxel.load(assets / entry.scene)
+                if entry.adjust is not None:
+                    entry.adjust(scene)
                 image = luxel.render(scene, spp=spp, resolution=(w, h))
             except LuxelError as err:
                 results.append(
