@@ -165,7 +165,7 @@ SCENES: tuple[ValidationScene, ...] = (
 
 
 def select_scenes(patterns: list[str] | None) -> tuple[ValidationScene, ...]:
-    """The scenes of :data:`SCENES` whose name contains any of ``patterns`` (all: None)."""
+    """The scenes of :data:`SCENES` whose name contains one of ``patterns`` (or all)."""
     if not patterns:
         return SCENES
     chosen = tuple(s for s in SCENES if any(p in s.name for p in patterns))
