@@ -1,13 +1,16 @@
 """Render a luxel-imported scene with Mitsuba 3 (meshes, spheres, diffuse and conductor
 materials, area lights), to check an importer and a scene against an independent renderer.
 
-Used for ``docs/validation.md``: ``veach-mis`` through luxel's pbrt-v4 importer, then
-Mitsuba with GGX (what the pbrt-v4 file says) and with Beckmann microfacets.
+Used for ``docs/validation.md``: ``veach-mis`` and ``veach-ajar`` through luxel's pbrt-v4
+importer, then Mitsuba with what the file says, and with the changes that test a
+hypothesis about the reference's scene: Beckmann instead of GGX microfacets, a scale on
+the conductors' reflectance (Tungsten's ``albedo``) or on one material, another depth.
 
 Usage::
 
     python benchmarks/mitsuba_from_luxel.py SCENE.pbrt --width 256 --spp 64
-        [--distribution ggx|beckmann] [-o out.exr]
+        [--distribution ggx|beckmann] [--conductor-scale S] [--scale-material NAME=S]
+        [--max-depth N] [-o out.exr]
 """
 
 from __future__ import annotations

@@ -114,15 +114,16 @@ def _build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser(
         "render",
         help="render a scene to an image",
-        description="Render SCENE (a luxel .toml file; none = the bundled Cornell box). "
-        "Options given here override what the scene file says.",
+        description="Render SCENE (a luxel .toml, pbrt-v4 .pbrt or Mitsuba 3 .xml "
+        "file; none = the bundled Cornell box). Options given here override what the "
+        "scene file says, the same way for every format.",
     )
     r._sub = "render"  # type: ignore[attr-defined]
     r.add_argument(
         "scene",
         nargs="?",
         default=None,
-        help="scene file (.toml); omit for the default Cornell box",
+        help="scene file (.toml, .pbrt or .xml); omit for the default Cornell box",
     )
     r.add_argument(
         "-o",
@@ -239,7 +240,9 @@ def _build_parser() -> argparse.ArgumentParser:
         "render settings of SCENE (none = the bundled Cornell box).",
     )
     i._sub = "info"  # type: ignore[attr-defined]
-    i.add_argument("scene", nargs="?", default=None, help="scene file (.toml)")
+    i.add_argument(
+        "scene", nargs="?", default=None, help="scene file (.toml, .pbrt or .xml)"
+    )
     v = sub.add_parser(
         "validate",
         help="render third-party scenes and compare with their reference images",
@@ -352,8 +355,13 @@ def _validate(args: argparse.Namespace) -> int:
     for r in results:
         if r.scene.note:
             console.print(f"note: {r.scene.name}: {r.scene.note}")
+    # Variants of one file repeat its import warnings: print each once.
+    seen: set[str] = set()
+    for r in results:
         for w in r.warnings:
-            console.print(f"warning: {r.scene.name}: {w}")
+            if w not in seen:
+                seen.add(w)
+                console.print(f"warning: {w}")
     return 1 if failed else 0
 
 

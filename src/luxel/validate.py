@@ -23,6 +23,7 @@ pbrt-v4 lost, so that the remaining difference is luxel's.
 from __future__ import annotations
 
 import math
+import re
 import time
 import warnings
 from collections.abc import Callable
@@ -207,6 +208,11 @@ def default_assets() -> Path:
     return Path.cwd().parent / "shared" / "assets"
 
 
+def file_stem(name: str) -> str:
+    """``"veach-ajar (floor 0.5, missing 0)"`` -> ``"veach-ajar-floor-0-5-missing-0"``."""
+    return re.sub(r"[^a-z0-9]+", "-", name.lower()).strip("-")
+
+
 def _downsample(image: np.ndarray, width: int, height: int) -> np.ndarray:
     h, w = image.shape[:2]
     if w % width or h % height or w // width != h // height:
@@ -265,7 +271,8 @@ def validate(
     peer : {"mitsuba"}, optional
         Also render the Mitsuba XML scenes with Mitsuba 3.
     output : path, optional
-        Folder to write ``<scene>.png`` (luxel) and ``<scene>-reference.png`` into.
+        Folder to write ``<stem>.png`` (luxel) and ``<stem>-reference.png`` into, with
+        the stem of :func:`file_stem`.
     """
     import luxel
     from luxel.io.images import read_image, write_image
@@ -315,7 +322,7 @@ def validate(
             result.peer_rel_mse = rel_mse(peer_img, ref)
             result.peer_time = peer_time
         if out_dir is not None:
-            stem = entry.name.replace(" ", "_").replace("(", "").replace(")", "")
+            stem = file_stem(entry.name)
             write_image(out_dir / f"{stem}.png", pixels)
             write_image(out_dir / f"{stem}-reference.png", ref)
         results.append(result)

@@ -26,7 +26,12 @@ def test_cornell_box_from_both_formats_matches_the_reference(assets, tmp_path):
         # noisy at 32 spp: measured within 1.5 % of the reference (seed 0).
         np.testing.assert_allclose(r.ratio, 1.0, atol=0.03)
     np.testing.assert_allclose(results[0].mean, results[1].mean, rtol=0.04)
-    assert len(list(tmp_path.glob("*.png"))) == 4
+    assert sorted(p.name for p in tmp_path.glob("*.png")) == [
+        "cornell-box-mitsuba-3-reference.png",
+        "cornell-box-mitsuba-3.png",
+        "cornell-box-pbrt-v4-reference.png",
+        "cornell-box-pbrt-v4.png",
+    ]
 
 
 def test_cli_validate_prints_a_table(assets, capsys, monkeypatch):
