@@ -1,7 +1,9 @@
 """Benchmark the BVH: build time, SAH cost, memory, and ray throughput on ~1M triangles.
 
-Run ``python benchmarks/bench_bvh.py [--level 8] [--rays 1048576]``; it prints one line
-per figure.
+Run ``python benchmarks/bench_bvh.py [--level 8] [--rays 1048576] [--embree]``; it
+prints one line per figure. With ``--embree`` (``pip install "luxel[peers]"``) Embree 4,
+through ``embreex``, builds and traces the same mesh and rays in the same run, and each
+figure gets a ratio line (issue targets: rays >= 0.6x Embree's, build <= 1.5x).
 
 Scene
     A displaced icosphere. The 20 faces of a unit icosahedron are split ``level`` times
@@ -24,12 +26,18 @@ Figures
       incoherent rays (origins uniform in the bounding box, directions uniform on the
       sphere), on all threads and on one thread (``numba.set_num_threads(1)``); also
       closest-hit rays per CPU-second, which a shared, loaded machine disturbs less.
+    - with ``--embree``: Embree's build (``TriangleMesh`` + the scene commit of the first
+      query: geometry upload included) and its closest-hit Mrays/s with one Python
+      thread per core, each calling ``EmbreeScene.run`` on its share of the rays
+      (``run`` releases the GIL but traces one ray at a time; it does not thread
+      itself). Embree's SAH cost is not exposed and is not reported.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import numba
 import numpy as np
@@ -117,11 +125,42 @@ def depth_of(node_count: np.ndarray, node_offset: np.ndarray) -> int:
     return int(depth.max())
 
 
+class Embree:
+    """Embree 4 through embreex: build, and closest-hit on ``threads`` Python threads."""
+
+    def __init__(self, triangles: np.ndarray, threads: int):
+        from embreex import rtcore_scene
+        from embreex.mesh_construction import TriangleMesh
+
+        self.threads = threads
+        t0 = time.perf_counter()
+        self.scene = rtcore_scene.EmbreeScene()
+        TriangleMesh(self.scene, triangles.astype(np.float32))
+        # The scene is committed (the BVH built) by the first query.
+        self.scene.run(np.zeros((1, 3), np.float32), np.ones((1, 3), np.float32))
+        self.build_time = time.perf_counter() - t0
+
+    def closest(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Primitive ids of the closest hits, -1 for misses."""
+        o32 = np.ascontiguousarray(o, np.float32)
+        d32 = np.ascontiguousarray(d, np.float32)
+        parts = np.array_split(np.arange(o.shape[0]), self.threads)
+
+        def run(idx):
+            return self.scene.run(o32[idx], d32[idx], output=1)["primID"]
+
+        with ThreadPoolExecutor(self.threads) as pool:
+            return np.concatenate(list(pool.map(run, parts)))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--level", type=int, default=8, help="subdivision level (default 8)")
     ap.add_argument("--rays", type=int, default=1 << 20, help="rays per figure")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument(
+        "--embree", action="store_true", help="also build and trace with Embree 4"
+    )
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
 
@@ -154,6 +193,15 @@ def main() -> None:
     print(f"bytes/tri BVH           {bvh_bytes / n_tri:.1f}")
     print(f"bytes/tri BVH+p0,e1,e2  {(bvh_bytes + tri_bytes) / n_tri:.1f}")
     print(f"bytes/tri all Geometry  {all_bytes / n_tri:.1f}")
+    embree = None
+    if args.embree:
+        Embree(pos[:5000], numba.get_num_threads())  # load the library once
+        embree = Embree(pos, numba.get_num_threads())
+        print(f"embree build+upload     {embree.build_time:.3f} s")
+        print(
+            f"ratio build_geometry / embree  {t_geom / embree.build_time:.2f}x "
+            "(target <= 1.5x)"
+        )
 
     sets = {
         "primary": camera_rays(args.rays),
@@ -186,6 +234,18 @@ def main() -> None:
             print(
                 f"any     {name:<10} {threads} thr  {o.shape[0] / t / 1e6:6.2f} Mrays/s"
             )
+            if embree is not None and threads == n_threads:
+                t_e, prim_e = best_of(lambda o=o, d=d: embree.closest(o, d))
+                agree = np.mean(np.isfinite(t_hit) == (prim_e >= 0))
+                rate_e = o.shape[0] / t_e / 1e6
+                print(
+                    f"embree  {name:<10} {threads} thr  {rate_e:6.2f} Mrays/s  "
+                    f"({agree:.2%} of rays agree on hit / miss)"
+                )
+                print(
+                    f"ratio closest {name} luxel / embree  {rate / rate_e:.2f}x "
+                    "(target >= 0.6x)"
+                )
     numba.set_num_threads(n_threads)
 
 
