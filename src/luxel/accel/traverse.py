@@ -143,7 +143,9 @@ def _leaf_triangles(
     the scalar test's early exits: on the Cornell box's 36 triangles, 1.5x faster per
     test than a loop of :func:`~luxel.shapes.triangle.intersect_triangle`, and the BVH
     walk 1.3x faster (``benchmarks/bench_leaf_test.py``). The caller's second pass
-    picks the nearest; the image is bitwise the same as with the scalar test.
+    picks the nearest. The same primitives are hit as with the scalar test (all 2M rays
+    of that benchmark; the Cornell box render's mean and relMSE are unchanged to the
+    printed 5 digits).
     """
     o0 = o[0]
     o1 = o[1]
