@@ -7,9 +7,10 @@ one thread, and the closest hits compared:
 * ``scalar``: a loop calling :func:`luxel.shapes.triangle.intersect_triangle` per
   triangle (early-out branches that random rays mispredict), the way luxel's BVH leaves
   were tested before they got a branch-free first pass;
-* ``branch-free, AoS``: the same Moller-Trumbore arithmetic (float64 on float32 data,
-  the same grazing rejection) with every test run to the end and the verdict a select,
-  reading luxel's ``(T, 3)`` arrays and forming the normal per test;
+* ``branch-free, AoS``: the traversal's leaf pass (``_leaf_triangles``): the same
+  Moller-Trumbore arithmetic (float64 on float32 data, the same grazing rejection) with
+  every test run to the end and the verdict a select, reading luxel's ``(T, 3)`` arrays
+  and forming the normal per test;
 * ``branch-free, SoA``: the same on structure-of-arrays float32 vertices with the
   float64 normals precomputed, which LLVM can vectorise;
 
@@ -35,6 +36,7 @@ import numpy as np
 
 import luxel
 from luxel.accel.traverse import STACK_SIZE, brute_force_closest, trace_closest
+from luxel.accel.traverse import _leaf_triangles as leaf_triangles
 from luxel.accel.traverse import _stack_float64 as stack_buffer
 from luxel.scene.compile import compile_scene
 from luxel.shapes.triangle import intersect_triangle
@@ -72,50 +74,26 @@ def _t_soa(v, n, count, o0, o1, o2, d0, d1, d2, tmax, out):
         out[j] = t if ok else np.inf
 
 
-@numba.njit(fastmath=_MATH)
-def _t_aos(p0, e1, e2, count, o0, o1, o2, d0, d1, d2, tmax, out):
-    dd = d0 * d0 + d1 * d1 + d2 * d2
-    for j in range(count):
-        a0 = np.float64(e1[j, 0])
-        a1 = np.float64(e1[j, 1])
-        a2 = np.float64(e1[j, 2])
-        c0 = np.float64(e2[j, 0])
-        c1 = np.float64(e2[j, 1])
-        c2 = np.float64(e2[j, 2])
-        n0 = a1 * c2 - a2 * c1
-        n1 = a2 * c0 - a0 * c2
-        n2 = a0 * c1 - a1 * c0
-        den = d0 * n0 + d1 * n1 + d2 * n2
-        s0 = o0 - np.float64(p0[j, 0])
-        s1 = o1 - np.float64(p0[j, 1])
-        s2 = o2 - np.float64(p0[j, 2])
-        inv = 1.0 / den
-        t = -(s0 * n0 + s1 * n1 + s2 * n2) * inv
-        q0 = s1 * d2 - s2 * d1
-        q1 = s2 * d0 - s0 * d2
-        q2 = s0 * d1 - s1 * d0
-        b1 = -(c0 * q0 + c1 * q1 + c2 * q2) * inv
-        b2 = (a0 * q0 + a1 * q1 + a2 * q2) * inv
-        nn = n0 * n0 + n1 * n1 + n2 * n2
-        ok = (t > 0.0) & (t < tmax) & (b1 >= 0.0) & (b2 >= 0.0) & (b1 + b2 <= 1.0)
-        ok = ok & (den * den > GRAZING2 * dd * nn)
-        out[j] = t if ok else np.inf
-
-
 @numba.njit(parallel=True, fastmath=_MATH)
 def _closest(p0, e1, e2, v, n, soa, o, d, tmax):
     m = o.shape[0]
     count = p0.shape[0]
+    ids = np.arange(count).astype(np.int32)
     t_out = np.empty(m)
     prim_out = np.empty(m, np.int32)
     for i in numba.prange(m):
         buf = stack_buffer()  # alloca'd, as the traversal stack: no heap per ray
+        b1 = stack_buffer()
+        b2 = stack_buffer()
         if soa:
             _t_soa(v, n, count, o[i, 0], o[i, 1], o[i, 2], d[i, 0], d[i, 1], d[i, 2],
                    tmax[i], buf)  # fmt: skip
         else:
-            _t_aos(p0, e1, e2, count, o[i, 0], o[i, 1], o[i, 2], d[i, 0], d[i, 1],
-                   d[i, 2], tmax[i], buf)  # fmt: skip
+            # luxel's own leaf pass, over all triangles as one leaf.
+            oi = (o[i, 0], o[i, 1], o[i, 2])
+            di = (d[i, 0], d[i, 1], d[i, 2])
+            leaf_triangles(p0, e1, e2, ids, 0, count, count, oi, di, 0.0, tmax[i],
+                           buf, b1, b2)  # fmt: skip
         best = np.inf
         k = -1
         for j in range(count):
