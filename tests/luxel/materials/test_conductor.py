@@ -25,10 +25,29 @@ from luxel.materials.microfacet import (
 PERFECT = {"eta": 1e-4, "k": 1e4}
 
 
-def test_eval_closed_form(bk):
-    m = Conductor(material="Au", alpha=0.25, specular_reflectance=(0.9, 0.8, 1.0))
+def _ggx_dg(h, wo, wi, alpha):
+    """D G2 of GGX (Walter et al. 2007, eq. 33; height-correlated Smith)."""
+    return ggx_d(h, alpha, alpha) * ggx_g2(wo, wi, alpha, alpha)
+
+
+def _beckmann_dg(h, wo, wi, alpha):
+    """D G2 of Beckmann (eq. 25, 27), height-correlated."""
+    lam = beckmann_lambda(wo, alpha, alpha) + beckmann_lambda(wi, alpha, alpha)
+    return beckmann_d(h, alpha, alpha) / (1.0 + lam)
+
+
+@pytest.mark.parametrize(
+    ("dist", "dg", "theta"), [("ggx", _ggx_dg, 40.0), ("beckmann", _beckmann_dg, 55.0)]
+)
+def test_eval_closed_form(bk, dist, dg, theta):
+    m = Conductor(
+        material="Au",
+        alpha=0.25,
+        specular_reflectance=(0.9, 0.8, 1.0),
+        distribution=dist,
+    )
     rng = np.random.default_rng(1)
-    wo = bk.direction(40.0)
+    wo = bk.direction(theta)
     wi = bk.uniform_sphere(300, rng)
     f = bk.evaluate(m, wo, wi)
     for w, fw in zip(wi, f, strict=True):
@@ -36,8 +55,7 @@ def test_eval_closed_form(bk):
             assert np.all(fw == 0.0)
             continue
         h = (wo + w) / np.linalg.norm(wo + w)
-        s = ggx_d(tuple(h), 0.25, 0.25) * ggx_g2(tuple(wo), tuple(w), 0.25, 0.25)
-        s /= 4.0 * wo[2] * w[2]
+        s = dg(tuple(h), tuple(wo), tuple(w), 0.25) / (4.0 * wo[2] * w[2])
         F = [fresnel_conductor(float(h @ wo), m.eta[c], m.k[c]) for c in range(3)]
         np.testing.assert_allclose(
             fw, np.array(m.specular_reflectance) * F * s, rtol=1e-10
@@ -71,22 +89,6 @@ def test_sample_returns_eval_and_pdf(bk, ax, ay, theta, dist):
         Conductor(material="Al", alpha_x=ax, alpha_y=ay, distribution=dist),
         bk.direction(theta),
     )
-
-
-def test_beckmann_eval_closed_form(bk):
-    m = Conductor(material="Ag", alpha=0.2, distribution="beckmann")
-    wo = bk.direction(55.0)
-    wi = bk.uniform_sphere(300, np.random.default_rng(2))
-    f = bk.evaluate(m, wo, wi)
-    for w, fw in zip(wi, f, strict=True):
-        if w[2] <= 0.0:
-            assert np.all(fw == 0.0)
-            continue
-        h = (wo + w) / np.linalg.norm(wo + w)
-        lam = beckmann_lambda(tuple(wo), 0.2, 0.2) + beckmann_lambda(tuple(w), 0.2, 0.2)
-        s = beckmann_d(tuple(h), 0.2, 0.2) / (1.0 + lam) / (4.0 * wo[2] * w[2])
-        F = [fresnel_conductor(float(h @ wo), m.eta[c], m.k[c]) for c in range(3)]
-        np.testing.assert_allclose(fw, np.array(F) * s, rtol=1e-10)
 
 
 def test_beckmann_is_tighter_than_ggx_away_from_the_highlight(bk):
