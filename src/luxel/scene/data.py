@@ -120,9 +120,10 @@ class SceneData(NamedTuple):
         Texture id that replaces the material's base colour (params 0..2), or -1.
     tex_texels : (sum of W*H*3,) float32
         All textures' linear RGB texels, concatenated, row 0 = top of the image (v = 1).
-    tex_info : (X, 4) int64
+    tex_info : (X, 8) float64
         Per texture: offset into ``tex_texels`` (in floats), width, height, filter
-        (0 nearest, 1 bilinear).
+        (0 nearest, 1 bilinear), and the uv mapping su, sv, du, dv (see
+        ``luxel.textures.image``).
     light_type : (L,) int32
         ``LIGHT_*`` tag of each light (see ``luxel.lights``).
     light_params : (L, LIGHT_PARAMS) float64
@@ -239,7 +240,7 @@ def empty_scene_data(*, geom: Geometry | None = None, **fields) -> SceneData:
         mat_params=np.zeros((1, MAT_PARAMS)),
         mat_tex=np.full(1, -1, np.int32),
         tex_texels=np.zeros(3, np.float32),
-        tex_info=np.zeros((1, 4), np.int64),
+        tex_info=np.array([[0, 0, 0, 1, 1, 1, 0, 0]], np.float64),  # empty: black
         light_type=np.zeros(0, np.int32),
         light_params=np.zeros((0, LIGHT_PARAMS)),
         light_iparams=np.zeros((0, 4), np.int32),

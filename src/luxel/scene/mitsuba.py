@@ -59,8 +59,8 @@ Plugins
                        ``thindielectric`` and ``roughdielectric`` (smooth dielectric,
                        warned), ``plastic``/``roughplastic`` (Blinn-Phong, warned),
                        ``bumpmap``/``normalmap``/``mask`` (the nested BSDF, warned)
-    ``texture``        ``bitmap`` (filename, raw, filter_type), ``checkerboard``
-                       (color0, color1, to_uv scale)
+    ``texture``        ``bitmap`` (filename, raw, filter_type, to_uv scale and offset),
+                       ``checkerboard`` (color0, color1, to_uv scale)
     ``emitter``        ``area`` (radiance), ``point`` (intensity, position or to_world),
                        ``spot``, ``constant`` (radiance), ``envmap`` (filename, scale,
                        to_world), ``directional`` (irradiance, direction or to_world)
@@ -1097,6 +1097,20 @@ class _Loader:
         material = BlinnPhong(diffuse=kd, specular=ks, exponent=max(exponent, 0.0))
         return MaterialEntry(material, tex)
 
+    @staticmethod
+    def _bitmap_uv(node: _Node, m: np.ndarray):
+        """luxel's uv mapping for a bitmap's ``to_uv`` (scale and translation in 2D).
+
+        Mitsuba looks up ``(u', v') = (su u + tu, sv v + tv)`` with v down the image;
+        in luxel's v up (``v_l = 1 - v``) that is ``(su u + tu, sv v_l + 1 - sv - tv)``.
+        """
+        su, sv, tu, tv = float(m[0, 0]), float(m[1, 1]), float(m[0, 3]), float(m[1, 3])
+        if abs(m[0, 1]) > 1e-12 or abs(m[1, 0]) > 1e-12:
+            node.warn(
+                "to_uv rotation or shear ignored on a bitmap (scale and offset kept)"
+            )
+        return (su, sv), (tu, 1.0 - sv - tv)
+
     def texture(self, node: _Node) -> ImageTexture:
         if node.tag != "texture":
             raise node.error(f"expected a texture, got <{node.tag}>")
@@ -1113,11 +1127,15 @@ class _Loader:
             wrap = p.string("wrap_mode", "repeat")
             if wrap != "repeat":
                 node.warn(f"wrap_mode {wrap!r} rendered as 'repeat'")
-            if not np.allclose(p.transform("to_uv"), np.eye(4)):
-                node.warn("to_uv ignored on a bitmap")
+            uv_scale, uv_offset = self._bitmap_uv(node, p.transform("to_uv"))
             p.ignore("format")
             try:
-                tex = ImageTexture(read_image(path, srgb=not raw), filter_type)
+                tex = ImageTexture(
+                    read_image(path, srgb=not raw),
+                    filter_type,
+                    uv_scale=uv_scale,
+                    uv_offset=uv_offset,
+                )
             except LuxelError as err:
                 raise node.error(err.problem) from None
         elif node.type == "checkerboard":

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import tomllib
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -258,6 +259,12 @@ def _material(name: str, data: Any, base_dir: Path, source: str | None) -> Mater
     if t.has("texture"):
         path = _resolve(base_dir, t.string("texture"), t, "texture")
         texture = ImageTexture.from_file(path, srgb=t.boolean("texture_srgb", True))
+        scale = t.vector("texture_scale", 2, (1.0, 1.0))
+        offset = t.vector("texture_offset", 2, (0.0, 0.0))
+        try:
+            texture = replace(texture, uv_scale=scale, uv_offset=offset)
+        except LuxelError as err:
+            raise LuxelError(err.problem, file=source, element=t.element) from None
     fields = t.rest()
     material = make_material(kind, fields, file=source, element=t.element)
     return MaterialEntry(material, texture)

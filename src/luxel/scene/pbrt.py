@@ -41,7 +41,7 @@ and the directive; approximations are one-line :class:`~luxel.errors.LuxelWarnin
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -1204,14 +1204,9 @@ class _Loader:
         invert = p.boolean("invert", False)
         p.string("wrap", "repeat")
         p.real("maxanisotropy", 8.0)
-        for key, default in (
-            ("uscale", 1.0),
-            ("vscale", 1.0),
-            ("udelta", 0.0),
-            ("vdelta", 0.0),
-        ):
-            if p.real(key, default) != default:
-                p.warn(f'"{key}" is not supported: the texture is mapped unscaled')
+        # pbrt-v4's UVMapping: st = (su u + du, sv v + dv).
+        uv_scale = (p.real("uscale", 1.0), p.real("vscale", 1.0))
+        uv_offset = (p.real("udelta", 0.0), p.real("vdelta", 0.0))
         path = self._resolve(d, filename)
         if not path.exists():
             p.warn(
@@ -1243,8 +1238,11 @@ class _Loader:
             "nearest" if filt == "point" else "bilinear"
         )
         img = ImageTexture(
-            np.asarray(texels * scale, dtype=np.float32), filter=filter_name
-        )  # type: ignore[arg-type]
+            np.asarray(texels * scale, dtype=np.float32),
+            filter=filter_name,
+            uv_scale=uv_scale,
+            uv_offset=uv_offset,
+        )
         return _Texture(image=img)
 
     def _checkerboard(self, d: Directive, p: _Params) -> _Texture:
@@ -1283,8 +1281,8 @@ class _Loader:
             c = factor.rgb if base.image is not None else base.rgb
             assert img is not None and c is not None
             return _Texture(
-                image=ImageTexture(
-                    np.asarray(img.texels * np.asarray(c), dtype=np.float32), img.filter
+                image=replace(
+                    img, texels=np.asarray(img.texels * np.asarray(c), dtype=np.float32)
                 )
             )
         assert base.rgb is not None and factor.rgb is not None

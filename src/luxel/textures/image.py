@@ -6,7 +6,13 @@ Parameters of :class:`ImageTexture`
     =========  ===========================  ==========  ==================================
     texels     (H, W, 3) float32            required    linear RGB, row 0 = image top
     filter     ``"bilinear" | "nearest"``   bilinear    reconstruction filter
+    uv_scale   (float, float)               (1, 1)      ``(su, sv)`` of the uv mapping
+    uv_offset  (float, float)               (0, 0)      ``(du, dv)`` of the uv mapping
     =========  ===========================  ==========  ==================================
+
+uv mapping (pbrt-v4 ``UVMapping``)
+    The image is looked up at ``(su u + du, sv v + dv)``: ``uv_scale = (4, 4)`` repeats it
+    four times across the surface, ``uv_offset`` shifts it.
 
 Lookup convention (the same as OpenGL's ``GL_REPEAT`` with ``GL_LINEAR`` / ``GL_NEAREST``)
     ``u`` runs left to right, ``v`` bottom to top: ``v = 0`` is the bottom edge of the
@@ -19,10 +25,11 @@ Lookup convention (the same as OpenGL's ``GL_REPEAT`` with ``GL_LINEAR`` / ``GL_
 
 Kernel-side layout (``SceneData.tex_texels`` / ``tex_info``, see ``luxel.scene.data``)
     :func:`build_texture_table` concatenates all textures' texels, row 0 = top, as one
-    flat float32 array; ``tex_info[k] = (offset in floats, width, height, filter)`` with
-    filter 0 nearest, 1 bilinear. An empty texture list gives a 1-texel black table so
-    kernels always have valid arrays. :func:`texture_lookup` (``@device``) evaluates one
-    texture from that table and returns an ``(r, g, b)`` tuple.
+    flat float32 array; ``tex_info[k] = (offset in floats, width, height, filter, su, sv,
+    du, dv)`` (float64; the integers are exact) with filter 0 nearest, 1 bilinear. An
+    empty texture list gives a 1-texel black table so kernels always have valid arrays.
+    :func:`texture_lookup` (``@device``) evaluates one texture from that table and
+    returns an ``(r, g, b)`` tuple.
 
 Example
 -------
@@ -46,6 +53,7 @@ from luxel.io.images import read_image
 from luxel.util.jit import device
 
 __all__ = [
+    "TEX_INFO",
     "FILTER_NEAREST",
     "FILTER_BILINEAR",
     "ImageTexture",
@@ -53,6 +61,8 @@ __all__ = [
     "texture_lookup",
 ]
 
+#: Width of one row of ``tex_info``.
+TEX_INFO = 8
 #: ``tex_info`` filter codes.
 FILTER_NEAREST = 0
 FILTER_BILINEAR = 1
@@ -72,10 +82,14 @@ class ImageTexture:
     texels : (H, W, 3) array_like of float
         Linear RGB, row 0 = top of the image; stored as C-contiguous float32.
     filter : {"bilinear", "nearest"}, default "bilinear"
+    uv_scale, uv_offset : (float, float), default (1, 1) and (0, 0)
+        The uv mapping: the image is looked up at ``uv_scale * uv + uv_offset``.
     """
 
     texels: NDArray[np.float32]
     filter: Literal["bilinear", "nearest"] = "bilinear"
+    uv_scale: tuple[float, float] = (1.0, 1.0)
+    uv_offset: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         a = np.ascontiguousarray(self.texels, dtype=np.float32)
@@ -89,6 +103,15 @@ class ImageTexture:
             )
         a.setflags(write=False)  # frozen means the pixels too
         object.__setattr__(self, "texels", a)
+        for name in ("uv_scale", "uv_offset"):
+            value = getattr(self, name)
+            try:
+                pair = tuple(float(x) for x in value)
+            except (TypeError, ValueError):
+                pair = ()
+            if len(pair) != 2 or not all(math.isfinite(x) for x in pair):
+                raise LuxelError(f"texture '{name}' must be two finite numbers")
+            object.__setattr__(self, name, pair)
 
     @classmethod
     def from_file(
@@ -112,7 +135,7 @@ class ImageTexture:
 
 def build_texture_table(
     textures: list[ImageTexture],
-) -> tuple[NDArray[np.float32], NDArray[np.int64]]:
+) -> tuple[NDArray[np.float32], NDArray[np.float64]]:
     """Flatten textures into the kernel-side table.
 
     Parameters
@@ -124,16 +147,20 @@ def build_texture_table(
     -------
     tex_texels : (sum of W*H*3,) float32
         All texels, each texture row 0 = top, concatenated.
-    tex_info : (X, 4) int64
-        Per texture ``(offset in floats, width, height, filter)``; for an empty list one
-        row describing a single black texel (``tex_texels`` then has 3 zeros).
+    tex_info : (X, TEX_INFO) float64
+        Per texture ``(offset in floats, width, height, filter, su, sv, du, dv)``; for an
+        empty list one row describing a single black texel (``tex_texels`` then has 3
+        zeros).
     """
     if not textures:
-        return np.zeros(3, np.float32), np.array([[0, 1, 1, FILTER_BILINEAR]], np.int64)
-    info = np.zeros((len(textures), 4), np.int64)
+        return np.zeros(3, np.float32), np.array(
+            [[0, 1, 1, FILTER_BILINEAR, 1, 1, 0, 0]], np.float64
+        )
+    info = np.zeros((len(textures), TEX_INFO), np.float64)
     offset = 0
     for k, t in enumerate(textures):
-        info[k] = (offset, t.width, t.height, _FILTERS[t.filter])
+        info[k] = (offset, t.width, t.height, _FILTERS[t.filter], *t.uv_scale,
+                   *t.uv_offset)  # fmt: skip
         offset += t.texels.size
     texels = np.concatenate([t.texels.reshape(-1) for t in textures]).astype(np.float32)
     return texels, info
@@ -152,22 +179,26 @@ def texture_lookup(tex_texels, tex_info, tex_id, u, v):
     Parameters
     ----------
     tex_texels : (N,) float32
-    tex_info : (X, 4) int64
+    tex_info : (X, TEX_INFO) float64
     tex_id : int
     u, v : float
+        Surface coordinates; the texture's uv mapping is applied here.
 
     Returns
     -------
     (r, g, b) tuple of float; black for non-finite coordinates or an empty texture.
     """
-    offset = tex_info[tex_id, 0]
-    width = tex_info[tex_id, 1]
-    height = tex_info[tex_id, 2]
+    row = tex_info[tex_id]
+    offset = int(row[0])
+    width = int(row[1])
+    height = int(row[2])
+    u = row[4] * u + row[6]
+    v = row[5] * v + row[7]
     if width <= 0 or height <= 0 or not (abs(u) < _MAX_COORD and abs(v) < _MAX_COORD):
         return (0.0, 0.0, 0.0)
     x = u * width
     y = v * height  # measured from the bottom edge; row from the top is height-1-j
-    if tex_info[tex_id, 3] == FILTER_NEAREST:
+    if int(row[3]) == FILTER_NEAREST:
         col = int(math.floor(x)) % width
         row = height - 1 - int(math.floor(y)) % height
         r, g, b = _texel(tex_texels, offset, width, row, col)

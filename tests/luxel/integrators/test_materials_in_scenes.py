@@ -62,8 +62,11 @@ def bilinear(tex: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     )
 
 
-@pytest.mark.parametrize("srgb", [True, False])
-def test_texture_on_rectangle_under_albedo(srgb, tmp_path):
+@pytest.mark.parametrize(
+    ("srgb", "uv_scale", "uv_offset"),
+    [(True, None, None), (False, None, None), (True, [3.0, -2.0], [0.3, 0.15])],
+)
+def test_texture_on_rectangle_under_albedo(srgb, uv_scale, uv_offset, tmp_path):
     PILImage.fromarray(TEXELS, "RGB").save(tmp_path / "tex.png")
     angle, scale, shift = 20.0, 1.5, np.array([0.1, -0.2, 0.0])
     camera = {"eye": [0.2, -0.1, 3.0], "look_at": [0.0, 0.0, 0.0], "fov": 26}
@@ -77,6 +80,8 @@ def test_texture_on_rectangle_under_albedo(srgb, tmp_path):
                     "type": "diffuse",
                     "texture": "tex.png",
                     "texture_srgb": srgb,
+                    **({"texture_scale": uv_scale} if uv_scale else {}),
+                    **({"texture_offset": uv_offset} if uv_offset else {}),
                 }
             },
             "shapes": [
@@ -106,9 +111,15 @@ def test_texture_on_rectangle_under_albedo(srgb, tmp_path):
     texels = TEXELS / 255.0
     if srgb:
         texels = srgb_to_linear(texels)
-    expected = bilinear(texels, (x + 1.0) / 2.0, (y + 1.0) / 2.0)
-    # Samples lie within 1e-4 pixels of the centre: the texture moves by < 2e-5 there.
-    np.testing.assert_allclose(image.pixels, expected, atol=5e-5)
+    u, v = (x + 1.0) / 2.0, (y + 1.0) / 2.0
+    if uv_scale:
+        # The texture's uv mapping (docs/scene-format.md): scale * (u, v) + offset.
+        u = uv_scale[0] * u + uv_offset[0]
+        v = uv_scale[1] * v + uv_offset[1]
+    expected = bilinear(texels, u, v)
+    # Samples lie within 1e-4 pixels of the centre: the texture moves by < 2e-5 there
+    # (by < 6e-5 with the 3x mapping).
+    np.testing.assert_allclose(image.pixels, expected, atol=2e-4 if uv_scale else 5e-5)
 
 
 def test_texture_mean_over_pixel_footprint(tmp_path):

@@ -471,6 +471,23 @@ def test_bitmap_texture(tmp_path):
     )
 
 
+def test_bitmap_to_uv(tmp_path):
+    """Mitsuba's (su u + tu, sv v + tv), v down, becomes luxel's mapping with v up."""
+    from luxel.io.images import write_image
+
+    write_image(tmp_path / "t.exr", np.ones((2, 2, 3), np.float32))
+    entry = material(
+        tmp_path,
+        '<bsdf type="diffuse"><texture type="bitmap" name="reflectance">'
+        '<string name="filename" value="t.exr"/><transform name="to_uv">'
+        '<scale x="4" y="2"/><translate x="0.5" y="0.25"/></transform>'
+        "</texture></bsdf>",
+    )
+    # to_uv = T(0.5, 0.25) S(4, 2): tu = 0.5, tv = 0.25; luxel's dv = 1 - sv - tv.
+    assert entry.texture.uv_scale == (4.0, 2.0)
+    assert entry.texture.uv_offset == pytest.approx((0.5, 1.0 - 2.0 - 0.25))
+
+
 def test_uvs_follow_mitsuba_top_down_convention(tmp_path):
     # Mitsuba's rectangle has uv (0, 0) at (-1, -1) with v = 0 at the image top, so in
     # luxel's bottom-up convention that corner reads v = 1.

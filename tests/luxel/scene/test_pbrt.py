@@ -483,6 +483,20 @@ def test_textures(tmp_path: Path) -> None:
     assert np.allclose(m[4].texture.texels[..., 0], 1.0)
 
 
+def test_imagemap_uv_mapping(tmp_path: Path) -> None:
+    from PIL import Image
+
+    Image.fromarray(np.full((2, 2, 3), 255, np.uint8)).save(tmp_path / "white.png")
+    (entry,) = _materials(
+        tmp_path,
+        'Texture "t" "spectrum" "imagemap" "string filename" "white.png" '
+        '"float uscale" 4 "float vscale" 2 "float udelta" 0.5 "float vdelta" -0.25\n'
+        'Material "diffuse" "texture reflectance" "t"\n' + QUAD,
+    )
+    assert entry.texture.uv_scale == (4.0, 2.0)
+    assert entry.texture.uv_offset == (0.5, -0.25)
+
+
 def test_checkerboard(tmp_path: Path) -> None:
     pytest.importorskip("luxel.textures.procedural")
     (entry,) = _materials(

@@ -69,8 +69,16 @@ def test_table_layout_and_multiple_textures():
         ImageTexture(imgs[2]),
     ]
     texels, info = build_texture_table(texs)
-    assert texels.dtype == np.float32 and info.dtype == np.int64 and info.shape == (3, 4)
-    np.testing.assert_array_equal(info, [[0, 3, 2, 1], [18, 1, 4, 0], [30, 5, 5, 1]])
+    assert texels.dtype == np.float32
+    assert info.dtype == np.float64 and info.shape == (3, 8)
+    np.testing.assert_array_equal(
+        info,
+        [
+            [0, 3, 2, 1, 1, 1, 0, 0],
+            [18, 1, 4, 0, 1, 1, 0, 0],
+            [30, 5, 5, 1, 1, 1, 0, 0],
+        ],
+    )
     assert texels.shape == (30 + 75,)
     np.testing.assert_array_equal(texels[18:30].reshape(4, 1, 3), imgs[1])  # row 0 = top
     uv = rng.random((50, 2))
@@ -79,7 +87,8 @@ def test_table_layout_and_multiple_textures():
             _lookup_all(texels, info, k, uv), _reference(imgs[k], uv, 1), atol=1e-6
         )
     empty_texels, empty_info = build_texture_table([])
-    assert empty_texels.shape == (3,) and empty_info.tolist() == [[0, 1, 1, 1]]
+    assert empty_texels.shape == (3,)
+    assert empty_info.tolist() == [[0, 1, 1, 1, 1, 1, 0, 0]]
     assert texture_lookup(empty_texels, empty_info, 0, 0.3, 0.7) == (0.0, 0.0, 0.0)
 
 
@@ -96,3 +105,23 @@ def test_image_texture_validation_and_from_file(tmp_path):
     tex = ImageTexture.from_file(tmp_path / "t.png", srgb=False, filter="nearest")
     assert tex.filter == "nearest"
     np.testing.assert_array_equal(tex.texels[0, 1], [1.0, 0.0, 0.0])
+
+
+def test_uv_mapping_scales_and_offsets_the_lookup():
+    """pbrt-v4's UVMapping: lookup (u, v) = plain lookup (su u + du, sv v + dv)."""
+    rng = np.random.default_rng(7)
+    img = rng.random((5, 7, 3)).astype(np.float32)
+    plain = ImageTexture(img)
+    mapped = ImageTexture(img, uv_scale=(2.0, -3.0), uv_offset=(0.1, 0.25))
+    texels, info = build_texture_table([plain, mapped])
+    uv = rng.uniform(-1.0, 2.0, (200, 2))
+    moved = np.stack([2.0 * uv[:, 0] + 0.1, -3.0 * uv[:, 1] + 0.25], axis=1)
+    np.testing.assert_allclose(
+        _lookup_all(texels, info, 1, uv), _lookup_all(texels, info, 0, moved), atol=1e-6
+    )
+    # The identity mapping is the default and changes nothing.
+    assert plain.uv_scale == (1.0, 1.0) and plain.uv_offset == (0.0, 0.0)
+    with pytest.raises(LuxelError, match="'uv_scale' must be two finite numbers"):
+        ImageTexture(img, uv_scale=(1.0, float("nan")))
+    with pytest.raises(LuxelError, match="'uv_offset' must be two finite numbers"):
+        ImageTexture(img, uv_offset=(1.0,))
