@@ -987,11 +987,7 @@ class _Loader:
             return default, None
         if q.type != "texture":
             return p.spectrum(name, default, "reflectance"), None
-        t = p.get(name, "texture")
-        assert t is not None
-        tex = self.textures.get(t.values[0])
-        if tex is None:
-            raise self._error(d, f'unknown texture "{t.values[0]}"')
+        tex = self._named_texture(d, q, self._where(d))
         if tex.image is not None:
             return default, tex.image
         return tex.rgb or default, None
@@ -1000,10 +996,7 @@ class _Loader:
         """A float parameter that may name a constant float texture."""
         t = p.by_name.get(name)
         if t is not None and t.type == "texture":
-            t.used = True
-            tex = self.textures.get(t.values[0])
-            if tex is None:
-                raise self._error(d, f'unknown texture "{t.values[0]}"')
+            tex = self._named_texture(d, t, self._where(d))
             if tex.image is not None or tex.rgb is None:
                 self._warn(d, f'textured "{name}" replaced by its default {default:g}')
                 return default
@@ -1292,14 +1285,18 @@ class _Loader:
     def _tex_ref(self, d: Directive, p: _Params, key: str, default: RGB) -> _Texture:
         q = p.by_name.get(key)
         if q is not None and q.type == "texture":
-            q.used = True
-            t = self.textures.get(q.values[0])
-            if t is None:
-                raise LuxelError(
-                    f'unknown texture "{q.values[0]}"', file=d.file, element=p.where
-                )
-            return t
+            return self._named_texture(d, q, p.where)
         return _Texture(rgb=p.spectrum(key, default, "reflectance"))
+
+    def _named_texture(self, d: Directive, q: Param, element: str) -> _Texture:
+        """The texture a ``"texture"`` parameter names; an unknown name is an error."""
+        q.used = True
+        tex = self.textures.get(q.values[0])
+        if tex is None:
+            raise LuxelError(
+                f'unknown texture "{q.values[0]}"', file=d.file, element=element
+            )
+        return tex
 
     # ---- Lights --------------------------------------------------------------------
 
