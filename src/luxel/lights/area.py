@@ -48,6 +48,7 @@ from luxel.errors import LuxelError
 from luxel.lights.validation import nonnegative, vec3
 from luxel.scene.data import LIGHT_PARAMS, Geometry
 from luxel.shapes.interaction import FLAG_FLIP_NORMALS, FLAG_HAS_NORMALS
+from luxel.util.color import luminance
 from luxel.util.distribution import sample_discrete_ends
 from luxel.util.jit import device
 from luxel.util.sampling import (
@@ -151,7 +152,7 @@ def compile_area(
         raise LuxelError("zero-area emitter", element=element)
     L = np.array(light.radiance) * light.scale
     sides = 2.0 if light.twosided else 1.0
-    lum = 0.2126 * L[0] + 0.7152 * L[1] + 0.0722 * L[2]
+    lum = float(luminance(L))
     power = float(math.pi * area * lum * sides)
     params = np.zeros(LIGHT_PARAMS)
     params[0:3] = L

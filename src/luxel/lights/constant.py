@@ -31,6 +31,7 @@ import numpy as np
 
 from luxel.errors import LuxelError
 from luxel.scene.data import LIGHT_PARAMS, NO_NORMAL
+from luxel.util.color import luminance
 from luxel.util.jit import device
 from luxel.util.sampling import INV_4PI, sample_uniform_sphere
 
@@ -93,7 +94,7 @@ def compile_constant(
     power : float
     """
     L = np.array(light.radiance) * light.scale
-    power = environment_power(0.2126 * L[0] + 0.7152 * L[1] + 0.0722 * L[2], scene_radius)
+    power = environment_power(float(luminance(L)), scene_radius)
     params = np.zeros(LIGHT_PARAMS)
     params[0:3] = L
     params[3] = power

@@ -39,6 +39,7 @@ import numpy as np
 
 from luxel.lights.validation import nonnegative, unit_vector, vec3
 from luxel.scene.data import LIGHT_PARAMS, NO_NORMAL
+from luxel.util.color import luminance
 from luxel.util.jit import device
 
 __all__ = ["DirectionalLight", "compile_directional", "directional_light_sample_li"]
@@ -77,7 +78,7 @@ def compile_directional(
     power : float
     """
     E = np.array(light.irradiance) * light.scale
-    lum = 0.2126 * E[0] + 0.7152 * E[1] + 0.0722 * E[2]
+    lum = float(luminance(E))
     power = float(math.pi * scene_radius * scene_radius * lum)
     params = np.zeros(LIGHT_PARAMS)
     params[0:3] = -np.array(light.direction)

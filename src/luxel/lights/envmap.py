@@ -47,6 +47,7 @@ import numpy as np
 from luxel.errors import LuxelError
 from luxel.lights.constant import environment_power
 from luxel.scene.data import LIGHT_PARAMS, NO_NORMAL
+from luxel.util.color import luminance
 from luxel.util.distribution import build_cdf_2d, continuous_2d_pdf, sample_continuous_2d
 from luxel.util.jit import device
 
@@ -128,7 +129,7 @@ def compile_envmap(
     """
     img = np.ascontiguousarray(light.image, dtype=np.float32)
     h, w, _ = img.shape
-    lum = img.astype(np.float64) @ np.array([0.2126, 0.7152, 0.0722])
+    lum = luminance(img)
     theta_edges = np.pi * np.arange(h + 1) / h
     sin_centre = np.sin(np.pi * (np.arange(h) + 0.5) / h)
     marginal, conditional, func_int = build_cdf_2d(lum * sin_centre[:, None])

@@ -31,6 +31,7 @@ import numpy as np
 
 from luxel.lights.validation import nonnegative, vec3
 from luxel.scene.data import LIGHT_PARAMS, NO_NORMAL
+from luxel.util.color import luminance
 from luxel.util.jit import device
 
 __all__ = ["PointLight", "compile_point", "point_light_sample_li"]
@@ -62,7 +63,7 @@ def compile_point(light: PointLight) -> tuple[np.ndarray, np.ndarray, float]:
     power : float
     """
     intensity = np.array(light.intensity) * light.scale
-    lum = 0.2126 * intensity[0] + 0.7152 * intensity[1] + 0.0722 * intensity[2]
+    lum = float(luminance(intensity))
     power = float(4.0 * math.pi * lum)
     params = np.zeros(LIGHT_PARAMS)
     params[0:3] = light.position

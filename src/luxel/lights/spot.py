@@ -55,6 +55,7 @@ from luxel.errors import LuxelError
 from luxel.lights.point import point_light_sample_li
 from luxel.lights.validation import nonnegative, unit_vector, vec3
 from luxel.scene.data import LIGHT_PARAMS
+from luxel.util.color import luminance
 from luxel.util.jit import device
 
 __all__ = ["SpotLight", "compile_spot", "spot_light_sample_li", "smoothstep"]
@@ -109,7 +110,7 @@ def compile_spot(light: SpotLight) -> tuple[np.ndarray, np.ndarray, float]:
     power : float
     """
     intensity = np.array(light.intensity) * light.scale
-    lum = 0.2126 * intensity[0] + 0.7152 * intensity[1] + 0.0722 * intensity[2]
+    lum = float(luminance(intensity))
     cos_end = math.cos(math.radians(light.cone_angle))
     cos_start = math.cos(math.radians(light.falloff_start))
     power = float(lum * 2.0 * math.pi * ((1.0 - cos_start) + (cos_start - cos_end) / 2.0))
