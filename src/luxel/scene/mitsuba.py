@@ -1207,15 +1207,16 @@ class _Loader:
             if radius <= 0.0:
                 raise p.error("must be positive", "radius")
             lin = m[:3, :3]
-            sv = np.linalg.svd(lin, compute_uv=False)
-            if sv.max() - sv.min() > 1e-5 * sv.max() or np.linalg.det(lin) < 0.0:
+            parts = tf.similarity_parts(lin, rtol=1e-5)
+            if parts is None or parts[2]:
                 raise p.error("a sphere's to_world must be a similarity", "to_world")
+            k, rot, _ = parts
             p.done()
             scene.shapes.append(
                 Shape(
                     sphere_center=tuple(float(c) for c in lin @ center + m[:3, 3]),
-                    sphere_radius=float(radius * sv[0]),
-                    sphere_world_to_object=(lin / sv[0]).T.copy(),
+                    sphere_radius=float(radius * k),
+                    sphere_world_to_object=rot.T.copy(),
                     **common,
                 )
             )

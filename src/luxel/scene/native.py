@@ -305,20 +305,21 @@ def _shapes(
             raise t.error("radius must be positive", "radius")
         lin = m[:3, :3]
         # Spheres stay analytic, so only similarity transforms keep them spheres.
-        sv = np.linalg.svd(lin, compute_uv=False)
-        if sv.max() - sv.min() > 1e-6 * sv.max() or np.linalg.det(lin) < 0.0:
+        parts = tf.similarity_parts(lin)
+        if parts is None or parts[2]:
             raise t.error(
                 "a sphere's transform must be a rotation, uniform scale and translation",
                 "transform",
             )
+        k, rot, _ = parts
         world_center = lin @ center + m[:3, 3]
         out.append(
             Shape(
                 name=name,
                 material=_need_material(material, t),
                 sphere_center=tuple(float(c) for c in world_center),
-                sphere_radius=float(radius * sv[0]),
-                sphere_world_to_object=(lin / sv[0]).T.copy(),
+                sphere_radius=float(radius * k),
+                sphere_world_to_object=rot.T.copy(),
                 **common,
             )
         )

@@ -1497,22 +1497,18 @@ class _Loader:
         m: np.ndarray,
         common: dict[str, Any],
     ) -> Shape:
-        lin = m[:3, :3]
-        sv = np.linalg.svd(lin, compute_uv=False)
-        if sv.max() - sv.min() > 1e-6 * sv.max():
+        parts = tf.similarity_parts(m[:3, :3])
+        if parts is None:
             raise self._error(
                 d,
                 "a sphere's transform must be a rotation, uniform scale and translation",
             )
-        rot = lin / sv[0]
-        mirrored = np.linalg.det(rot) < 0.0
-        if mirrored:
-            rot = rot @ np.diag([-1.0, 1.0, 1.0])
+        k, rot, mirrored = parts
         return Shape(
             name=name,
             material=material,
             sphere_center=tuple(float(c) for c in m[:3, 3]),  # type: ignore[arg-type]
-            sphere_radius=float(radius * sv[0]),
+            sphere_radius=float(radius * k),
             sphere_world_to_object=rot.T.copy(),
             flip_normals=self.state.reverse != mirrored,
             **common,
@@ -1597,23 +1593,20 @@ def _transform_shape(s: Shape, m: np.ndarray, name: str) -> Shape:
             flip_normals=s.flip_normals,
         )
     lin = m[:3, :3]
-    sv = np.linalg.svd(lin, compute_uv=False)
-    if sv.max() - sv.min() > 1e-6 * sv.max():
+    parts = tf.similarity_parts(lin)
+    if parts is None:
         raise LuxelError(
             "an instanced sphere's transform must be a rotation, uniform scale and "
             "translation",
             element=name,
         )
-    rot = lin / sv[0]
-    mirrored = np.linalg.det(rot) < 0.0
-    if mirrored:
-        rot = rot @ np.diag([-1.0, 1.0, 1.0])
+    k, rot, mirrored = parts
     c = lin @ np.asarray(s.sphere_center) + m[:3, 3]
     return Shape(
         name,
         s.material,
         sphere_center=tuple(float(x) for x in c),  # type: ignore[arg-type]
-        sphere_radius=float(s.sphere_radius * sv[0]),  # type: ignore[operator]
+        sphere_radius=float(s.sphere_radius * k),  # type: ignore[operator]
         sphere_world_to_object=(s.sphere_world_to_object @ rot.T),
         emission=s.emission,
         emission_scale=s.emission_scale,

@@ -17,6 +17,7 @@ __all__ = [
     "transform_points",
     "transform_vectors",
     "transform_normals",
+    "similarity_parts",
 ]
 
 
@@ -69,3 +70,23 @@ def transform_normals(m: np.ndarray, n: np.ndarray) -> np.ndarray:
     out = n @ inv_t.T
     length = np.linalg.norm(out, axis=1, keepdims=True)
     return out / np.where(length > 0.0, length, 1.0)
+
+
+def similarity_parts(
+    lin: np.ndarray, rtol: float = 1e-6
+) -> tuple[float, np.ndarray, bool] | None:
+    """Split a 3x3 rotation times uniform scale, possibly mirrored, for analytic spheres.
+
+    Returns ``(scale, rotation, mirrored)``: ``rotation`` is proper (det +1), with a
+    mirror moved into a flip of the local x axis (``lin = scale * rotation`` when not
+    mirrored). ``None`` when the singular values of ``lin`` differ by more than
+    ``rtol`` of the largest: the transform would turn a sphere into an ellipsoid.
+    """
+    sv = np.linalg.svd(lin, compute_uv=False)
+    if sv.max() - sv.min() > rtol * sv.max():
+        return None
+    rot = lin / sv[0]
+    mirrored = bool(np.linalg.det(rot) < 0.0)
+    if mirrored:
+        rot = rot @ np.diag([-1.0, 1.0, 1.0])
+    return float(sv[0]), rot, mirrored
