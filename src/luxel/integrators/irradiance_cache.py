@@ -23,10 +23,15 @@ How the cache is built (``prepare``), deterministically
        parallel (one kernel launch), and are inserted in pixel order.
     2. Refinement: the same at half the spacing, down to every pixel, but only where
        the cache built so far has no record (a miss).
-    3. For ``max_bounces > 1``, generations: every record is gathered again with the
-       previous generation's cache looked up at the gather rays' diffuse hits (the
-       ``-ab`` bounces of Radiance); gather hits that missed become new records
-       (deduplicated on a coarse grid in a fixed order).
+    3. Bounces. With ``max_bounces = 0`` (the default) every gather ray is the start of
+       a path traced on (``path.trace``: NEE, MIS, Russian roulette), so a record holds
+       the light of all bounces in one gather, unbiased (Mitsuba 0.6's ``irrcache``
+       gathers through its nested path tracer the same way). With ``max_bounces > 1``,
+       generations instead: every record is gathered again with the previous
+       generation's cache looked up at the gather rays' diffuse hits (the ``-ab``
+       bounces of Radiance); gather hits that missed become new records (deduplicated
+       on a coarse grid in a fixed order). Each generation is a full regather, and a
+       scene lit through many bounces (veach-ajar) stays dark at any affordable count.
     Every record's random numbers come from (seed, its pixel or candidate number, its
     pass), and records are inserted between launches in a fixed order, so the cache,
     and hence the image, is the same for any thread count.
@@ -56,9 +61,13 @@ neighbour_clamp : bool, default True
     Triangle-inequality clamping of radii (Krivanek et al. 2006).
 prepass : int, default 16
     Pixel spacing of the first pre-pass grid (a power of two).
-max_bounces : int, default 3
-    Bounces in the cache's gathers: 1 = the gathered radiance is emission plus direct
-    light at the hit; more adds cache lookups at the hits (multi-bounce).
+max_bounces : int, default 0
+    Bounces in the cache's gathers: 0 = all, each gather ray continued as a path
+    (``max_depth``, ``rr_depth``); 1 = the gathered radiance is the direct light at the
+    hit (single bounce); more adds recursive cache lookups at the hits (generations).
+min_depth : int, default 1
+    Shortest path counted in the final render, in segments, as in ``path``: 3 leaves
+    out direct light and emission seen directly (an indirect-only image).
 weight : str, default "ward"
     ``"ward"`` (Ward 1988 with the K&G offset) or ``"tabellion"`` (T&L 2004).
 max_depth : int, default -1
@@ -119,6 +128,7 @@ from luxel.integrators.nee import (
     env_mis_weight,
     sample_direct,
 )
+from luxel.integrators.path import trace
 from luxel.integrators.prepare import PrepareContext
 from luxel.lights import area_Le, env_Le, sample_li, select_light
 from luxel.materials import MAT_DIFFUSE, bsdf_eval, bsdf_is_delta, bsdf_sample
@@ -165,20 +175,25 @@ OPTIONS: dict[str, tuple[type, object, str]] = {
     "gradient_limit": (bool, True, "limit radii by E / |grad_t|"),
     "neighbour_clamp": (bool, True, "triangle-inequality clamping of radii"),
     "prepass": (int, 16, "pixel spacing of the first pre-pass grid (power of two)"),
-    "max_bounces": (int, 3, "bounces in the cache's gathers (1 = single bounce)"),
+    "max_bounces": (
+        int, 0, "bounces in the gathers: 0 = all (path-traced), 1 = single, >1 = cached"
+    ),
     "weight": (str, "ward", "ward | tabellion"),
     "max_depth": (int, -1, "longest path of the final render, -1 = no limit"),
     "rr_depth": (int, 5, "segments before Russian roulette (fallback paths)"),
+    "min_depth": (int, 1, "shortest path counted in segments (3 = indirect only)"),
 }
 
 # Row layout of the options array.
 _A, _M, _N, _MIN_PX, _MAX_PX, _MIN_R, _MAX_R, _GRAD, _GLIMIT, _NCLAMP = range(10)
-_PREPASS, _BOUNCES, _WEIGHT, _MAX_DEPTH, _RR_DEPTH = range(10, 15)
+_PREPASS, _BOUNCES, _WEIGHT, _MAX_DEPTH, _RR_DEPTH, _MIN_DEPTH = range(10, 16)
 
 #: Seed offset of the cache's own random numbers (distinct from the render's streams).
 _CACHE_SEED = 0x1CAC4E
 #: Sampler of the gathers: independent (the M x N strata do the stratifying).
 _GATHER_SAMPLER = 0
+#: Seed offset of the paths traced on from gather rays (``max_bounces = 0``).
+_TAIL_SEED = 0x7A11
 #: Gather hits that missed the cache kept per record (candidates for new records).
 MISSES_KEPT = 16
 #: How much farther than in the final render the gathers' own lookups reach.
@@ -200,10 +215,11 @@ def options_array(
     gradient_limit: bool = True,
     neighbour_clamp: bool = True,
     prepass: int = 16,
-    max_bounces: int = 3,
+    max_bounces: int = 0,
     weight: str = "ward",
     max_depth: int = -1,
     rr_depth: int = 5,
+    min_depth: int = 1,
 ) -> np.ndarray:
     if not 0.0 < a <= 2.0:
         raise ValueError("a must be in (0, 2]")
@@ -215,12 +231,14 @@ def options_array(
         raise ValueError("need 0 <= min_radius <= max_radius")
     if prepass < 1 or prepass & (prepass - 1):
         raise ValueError("prepass must be a power of two >= 1")
-    if max_bounces < 1:
-        raise ValueError("max_bounces must be >= 1")
+    if max_bounces < 0:
+        raise ValueError("max_bounces must be >= 0 (0 = all bounces)")
     if weight not in WEIGHTS:
         raise ValueError(f"unknown weight {weight!r} (use {', '.join(WEIGHTS)})")
     if rr_depth < 1:
         raise ValueError("rr_depth must be >= 1")
+    if min_depth < 1:
+        raise ValueError("min_depth must be >= 1")
     row = np.zeros(16)
     row[_A] = a
     row[_M] = m
@@ -237,6 +255,7 @@ def options_array(
     row[_WEIGHT] = WEIGHTS[weight]
     row[_MAX_DEPTH] = max_depth_option(max_depth)
     row[_RR_DEPTH] = rr_depth
+    row[_MIN_DEPTH] = min_depth
     return row
 
 
@@ -314,9 +333,12 @@ def _gather_ray(scene, cache, o_p, o_ng, w, emitted, lookups, a, mode, gradients
 
 @device
 def _gather(scene, cache, p, ng, n, M, N, seed, pixel, index, emitted, lookups, a,
-            mode, gradients, Lbuf, rbuf, out_E, out_gr, out_gt, miss_p, miss_ng,
-            miss_n):  # fmt: skip
+            mode, gradients, tail, max_depth, rr_depth, Lbuf, rbuf, out_E, out_gr,
+            out_gt, miss_p, miss_ng, miss_n):  # fmt: skip
     """Compute one record at ``p`` (normal ``n``, geometric normal ``ng``).
+
+    With ``tail`` each gather ray is continued as a path (``path.trace``, at most
+    ``max_depth`` segments from ``p``, roulette after ``rr_depth``): all bounces at once.
 
     Writes ``out_E (3,)``, ``out_gr (3, 3)``, ``out_gt (3, 3)`` and returns
     ``(r_harmonic, r_min, misses)``; the hits of the first ``misses`` gather rays (in
@@ -350,9 +372,20 @@ def _gather(scene, cache, p, ng, n, M, N, seed, pixel, index, emitted, lookups, 
             sp = math.sin(phi)
             wl = (sin_theta * cp, sin_theta * sp, cos_theta)
             w = to_world(wl, s, t, n)
-            L, dist, miss, hp, hng, hn = _gather_ray(
-                scene, cache, p, ng, w, emitted, lookups, a, mode, gradients, uc, ul
-            )
+            if tail:
+                # The ray's own stream: (tail seed, record stream, ray) (Sample
+                # dimensions as in `path`.) min_depth 2 leaves the hit's emission to
+                # the final render's light sampling unless total irradiance is asked.
+                L, dist = trace(
+                    scene, max_depth, rr_depth, 1 if emitted else 2,
+                    spawn_origin(p, ng, w), w, _GATHER_SAMPLER, seed ^ _TAIL_SEED,
+                    pixel, index * (M * N) + ray, 1,
+                )  # fmt: skip
+                miss = False
+            else:
+                L, dist, miss, hp, hng, hn = _gather_ray(
+                    scene, cache, p, ng, w, emitted, lookups, a, mode, gradients, uc, ul
+                )
             if miss and misses < miss_p.shape[0]:
                 for x in range(3):
                     miss_p[misses, x] = hp[x]
@@ -442,13 +475,15 @@ def _gather(scene, cache, p, ng, n, M, N, seed, pixel, index, emitted, lookups, 
 
 @kernel
 def compute_records(scene, cache, points, gnormals, normals, pixels, indices, seed, M,
-                    N, emitted, lookups, a, mode, gradients):  # fmt: skip
+                    N, emitted, lookups, a, mode, gradients, tail=False, max_depth=-1,
+                    rr_depth=5):  # fmt: skip
     """Gather a record at each of ``points (n, 3)`` (normals ``(n, 3)``), in parallel.
 
     ``pixels``/``indices (n,) int64`` name each record's random stream. With
     ``emitted`` the gathered radiance includes emission (total irradiance, for tests);
     the integrator caches indirect light only. ``lookups`` adds ``cache`` lookups at
-    the gather hits (multi-bounce).
+    the gather hits (multi-bounce by generations); ``tail`` instead continues every
+    gather ray as a path of at most ``max_depth`` segments (-1: no limit; all bounces).
 
     Returns ``E (n, 3)``, ``grad_r (n, 3, 3)``, ``grad_t (n, 3, 3)``, ``r_harmonic``,
     ``r_min (n,)``, and per record the first gather hit that missed the cache:
@@ -456,6 +491,7 @@ def compute_records(scene, cache, points, gnormals, normals, pixels, indices, se
     ``(n, MISSES_KEPT, 3)`` (see ``_gather``).
     """
     n = points.shape[0]
+    depth_limit = max_depth if max_depth > 0 else 2**31 - 1
     E = np.zeros((n, 3))
     gr = np.zeros((n, 3, 3))
     gt = np.zeros((n, 3, 3))
@@ -473,8 +509,8 @@ def compute_records(scene, cache, points, gnormals, normals, pixels, indices, se
         nn = (normals[i, 0], normals[i, 1], normals[i, 2])
         r_harm, r_min, m = _gather(
             scene, cache, p, ng, nn, M, N, seed, pixels[i], indices[i], emitted,
-            lookups, a, mode, gradients, Lbuf, rbuf, E[i], gr[i], gt[i], miss_p[i],
-            miss_ng[i], miss_n[i],
+            lookups, a, mode, gradients, tail, depth_limit, rr_depth,
+            Lbuf, rbuf, E[i], gr[i], gt[i], miss_p[i], miss_ng[i], miss_n[i],
         )  # fmt: skip
         rh[i] = r_harm
         rm[i] = r_min
@@ -608,6 +644,7 @@ def li(scene, opts, aux, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index
     mode = int(opts[_WEIGHT])
     max_depth = int(opts[_MAX_DEPTH])
     rr_depth = int(opts[_RR_DEPTH])
+    min_depth = int(opts[_MIN_DEPTH])
     # ---- Path state carried from bounce to bounce ------------------------------------
     L = (0.0, 0.0, 0.0)  # radiance gathered so far
     beta = (1.0, 1.0, 1.0)  # path throughput weight f cos / pdf
@@ -621,7 +658,7 @@ def li(scene, opts, aux, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index
         # ---- Escaped: environment light ---------------------------------------------
         if prim < 0:
             Le = env_Le(scene, d)
-            if not is_black(Le):
+            if depth + 1 >= min_depth and not is_black(Le):
                 w = 1.0 if specular else env_mis_weight(scene, d, prev_pdf)
                 L = (L[0] + beta[0] * Le[0] * w, L[1] + beta[1] * Le[1] * w,
                      L[2] + beta[2] * Le[2] * w)  # fmt: skip
@@ -632,7 +669,7 @@ def li(scene, opts, aux, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index
         depth += 1
         # ---- Emission found by the camera or a BSDF sample --------------------------
         light = scene.shape_light[shape]
-        if light >= 0:
+        if light >= 0 and depth >= min_depth:
             Le = area_Le(scene, light, ng, neg(d))
             if not is_black(Le):
                 if specular:
@@ -651,12 +688,14 @@ def li(scene, opts, aux, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index
         wo = to_local(neg(d), s, tt, ns)
         dim = bounce_dim(depth - 1)
         # ---- Light sampling ---------------------------------------------------------
-        if not bsdf_is_delta(tag, params):
+        if depth + 1 >= min_depth and not bsdf_is_delta(tag, params):
             Ld = sample_direct(scene, p, ng, wo, s, tt, ns, tag, params, base, skind,
                                seed, pixel, index, spp, dim)  # fmt: skip
             L = (L[0] + beta[0] * Ld[0], L[1] + beta[1] * Ld[1], L[2] + beta[2] * Ld[2])
         # ---- Indirect diffuse light from the cache ----------------------------------
-        if tag == MAT_DIFFUSE:
+        # Cached light reached the vertex over >= 2 more segments; where min_depth asks
+        # for longer paths only, the path goes on and looks the cache up farther on.
+        if tag == MAT_DIFFUSE and depth + 2 >= min_depth:
             n = face_forward(ns, neg(d))
             E, wsum, used = interpolate(aux, p, n, a, mode, gradients)
             if wsum > 0.0:
@@ -741,6 +780,11 @@ class _Builder:
     def gradients(self) -> bool:
         return bool(self.opts[_GRAD])
 
+    @property
+    def tail(self) -> bool:
+        """Gather rays continue as paths (all bounces in one gather)."""
+        return int(self.opts[_BOUNCES]) == 0
+
     def _timed(self, phase: str, t0: float) -> None:
         sec = self.stats["phase_seconds"]
         sec[phase] = sec.get(phase, 0.0) + time.perf_counter() - t0
@@ -762,7 +806,8 @@ class _Builder:
             self.data, cache, points, gnormals, normals,
             np.ascontiguousarray(pixels, np.int64),
             np.ascontiguousarray(indices, np.int64), self.seed, self.M, self.N, False,
-            lookups, a, self.mode, self.gradients,
+            lookups, a, self.mode, self.gradients, self.tail,
+            int(self.opts[_MAX_DEPTH]), int(self.opts[_RR_DEPTH]),
         )  # fmt: skip
         self._timed("gather", t0)
         return out

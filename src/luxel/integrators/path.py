@@ -15,6 +15,10 @@ max_depth : int, default -1
     only, 2 direct light, -1 no limit. (pbrt's ``maxdepth`` is this minus one.)
 rr_depth : int, default 5
     Segments before Russian roulette starts.
+min_depth : int, default 1
+    Shortest path counted, in segments: light carried by fewer segments is left out.
+    3 drops emission seen directly and direct light (an *indirect-only* image, as the
+    irradiance-cache measurements compare); 1 counts everything.
 
 Sample dimensions per bounce (``bounce_dim(k)`` onward): +0 light choice, +1..2 point on
 the light, +3 lobe choice, +4..5 BSDF direction, +6 roulette.
@@ -51,24 +55,43 @@ OPTIONS: dict[str, tuple[type, object, str]] = {
         "longest path in segments (Mitsuba convention), -1 = no limit",
     ),
     "rr_depth": (int, 5, "segments before Russian roulette starts"),
+    "min_depth": (int, 1, "shortest path counted in segments (3 = indirect only)"),
 }
 
 
-def options_array(max_depth: int = -1, rr_depth: int = 5) -> np.ndarray:
+def options_array(
+    max_depth: int = -1, rr_depth: int = 5, min_depth: int = 1
+) -> np.ndarray:
     if rr_depth < 1:
         raise ValueError("rr_depth must be >= 1")
+    if min_depth < 1:
+        raise ValueError("min_depth must be >= 1")
     a = np.zeros(8)
     a[0] = max_depth_option(max_depth)
     a[1] = rr_depth
+    a[2] = min_depth
     return a
 
 
 @device
 def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp):
-    max_depth = int(opts[0])
-    rr_depth = int(opts[1])
+    L, _ = trace(scene, int(opts[0]), int(opts[1]), int(opts[2]), o, d, skind, seed,
+                 pixel, index, spp)  # fmt: skip
+    return L
+
+
+@device
+def trace(scene, max_depth, rr_depth, min_depth, o, d, skind, seed, pixel, index, spp):
+    """Radiance arriving at ``o`` from direction ``d`` and the distance to the first hit
+    (``inf`` if the ray escapes).
+
+    Light carried by fewer than ``min_depth`` segments is left out: ``min_depth = 2``
+    gives the light *reflected* at the first hit (its emission left out), which is what
+    ``irradiance_cache``'s gathers need for all bounces at once.
+    """
     # ---- Path state carried from bounce to bounce ------------------------------------
     L = (0.0, 0.0, 0.0)  # radiance gathered so far
+    t_first = np.inf  # distance to the first hit
     beta = (1.0, 1.0, 1.0)  # path throughput weight f cos / pdf
     specular = True  # last scattering was a delta lobe (or the camera)
     prev_pdf = 0.0  # BSDF pdf of the last direction, for MIS
@@ -79,7 +102,7 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
         # ---- Escaped: environment light ---------------------------------------------
         if prim < 0:
             Le = env_Le(scene, d)
-            if not is_black(Le):
+            if depth + 1 >= min_depth and not is_black(Le):
                 w = 1.0 if specular else env_mis_weight(scene, d, prev_pdf)
                 L = (
                     L[0] + beta[0] * Le[0] * w,
@@ -91,9 +114,11 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
             scene, scene.shape_flags, o, d, t, prim, b1, b2
         )
         depth += 1
+        if depth == 1:
+            t_first = t
         # ---- Emission found by the camera or a BSDF sample --------------------------
         light = scene.shape_light[shape]
-        if light >= 0:
+        if light >= 0 and depth >= min_depth:
             Le = area_Le(scene, light, ng, neg(d))
             if not is_black(Le):
                 if specular:
@@ -119,7 +144,7 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
         wo = to_local(neg(d), s, tt, ns)
         dim = bounce_dim(depth - 1)
         # ---- Light sampling ---------------------------------------------------------
-        if not bsdf_is_delta(tag, params):
+        if depth + 1 >= min_depth and not bsdf_is_delta(tag, params):
             Ld = sample_direct(
                 scene,
                 p,
@@ -162,4 +187,4 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
             beta = (beta[0] * inv, beta[1] * inv, beta[2] * inv)
         o = spawn_origin(p, ng, wi)
         d = wi
-    return L
+    return L, t_first

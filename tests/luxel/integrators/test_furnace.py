@@ -70,6 +70,15 @@ def test_furnace_truncated_series(integrator, depth, stats):
     assert_close(image, expected, stats)
 
 
+@pytest.mark.parametrize("min_depth", [2, 3, 5])
+def test_furnace_min_depth_drops_short_paths(min_depth, stats):
+    # Paths of >= k segments collect Le (a^(k-1) + a^k + ...) = Le a^(k-1) / (1 - a).
+    a, Le = 0.6, 1.0
+    scene = furnace_scene(a, Le, -1, "path")
+    image = luxel.render(scene, spp=64, seed=4, options={"min_depth": min_depth})
+    assert_close(image, Le * a ** (min_depth - 1) / (1.0 - a), stats)
+
+
 def test_direct_furnace_is_one_bounce(stats):
     a, Le = 0.7, 2.0
     image = luxel.render(furnace_scene(a, Le, -1, "direct"), spp=32, seed=5)

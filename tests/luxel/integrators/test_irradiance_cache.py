@@ -116,6 +116,54 @@ def test_rotational_gradient_matches_rotating_the_normal():
     assert np.all(np.abs(grad[:, 0]) < 0.1 * np.abs(fd))
 
 
+def furnace(albedo: float, Le: float) -> luxel.Scene:
+    """The camera inside a closed Lambertian sphere (radius 2) emitting ``Le``."""
+    return luxel.scene_from_dict(
+        {
+            "camera": {"eye": [0, 0, 0], "look_at": [0, 0, -1], "fov": 90},
+            "film": {"resolution": [8, 8], "filter": "box"},
+            "materials": {"wall": {"type": "diffuse", "reflectance": albedo}},
+            "shapes": [{"type": "sphere", "radius": 2.0, "material": "wall",
+                        "emission": Le, "flip_normals": True}],
+        }
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("emitted", [False, True])
+def test_path_traced_gather_sees_every_bounce_in_a_furnace(emitted):
+    # Radiance everywhere in the furnace is Le / (1 - a); the gather rays' paths
+    # (max_bounces = 0) collect all of it: E = pi Le / (1 - a) in total, and
+    # pi a Le / (1 - a) without the emission of the gather hits (what is cached).
+    a, Le, streams = 0.6, 1.0, 8
+    data = compile_scene(furnace(a, Le))
+    points = np.tile([0.0, -2.0, 0.0], (streams, 1))
+    up = np.tile([0.0, 1.0, 0.0], (streams, 1))
+    empty = octree_arrays(Records.empty(), np.zeros(3), 1.0)
+    E, gr, gt, *_ = compute_records(
+        data, empty, points, up, up, np.arange(streams, dtype=np.int64),
+        np.zeros(streams, np.int64), 11, 8, 16, emitted, False, 0.15, WEIGHT_WARD, True,
+        True, -1, 5,
+    )  # fmt: skip
+    expected = math.pi * Le * (1.0 if emitted else a) / (1.0 - a)
+    mean = E.mean(axis=0)
+    err = E.std(axis=0, ddof=1) / math.sqrt(streams)
+    assert np.all(err < 0.05 * expected)  # 128 rays a record: a few per cent
+    np.testing.assert_allclose(mean, expected, atol=4.5 * err.max() + 1e-9)
+
+
+@pytest.mark.parametrize("min_depth", [1, 3])
+def test_furnace_render_is_le_over_one_minus_albedo(min_depth, stats):
+    # L = Le / (1 - a); paths of >= 3 segments carry Le a^2 / (1 - a).
+    a, Le = 0.5, 1.0
+    image = luxel.render(furnace(a, Le), integrator="irradiance_cache", spp=16, seed=2,
+                         options={"m": 8, "n": 16, "prepass": 4,
+                                  "min_depth": min_depth})  # fmt: skip
+    mean, err = stats(image.pixels)
+    expected = Le * a ** (min_depth - 1) / (1.0 - a)
+    # Noise of the records (the same few records behind every pixel) is not in `err`.
+    np.testing.assert_allclose(mean, expected, rtol=0.02, atol=4.5 * err.max())
+
+
 def test_render_of_plane_under_sky_is_albedo_times_L(stats):
     # The floor sees only sky (direct light): the cache holds zero indirect light and
     # the image is rho L from light sampling plus the MIS-weighted BSDF half.
@@ -140,9 +188,9 @@ def test_cornell_box_is_finite_and_close_to_path():
     assert np.all(np.isfinite(ic.pixels)) and ic.metadata["invalid_samples"] == 0
     ref = luxel.render(scene, integrator="path", **{**CORNELL, "spp": 32})
     ratio = ic.pixels.mean(axis=(0, 1)) / ref.pixels.mean(axis=(0, 1))
-    # max_bounces = 3 leaves out the light of 4+ bounces (about 5 % here) and the
-    # path reference's own noise is ~1 %.
-    assert np.all((ratio > 0.90) & (ratio < 1.03)), ratio
+    # All bounces (path-traced gathers): the same light as path, up to the
+    # interpolation's bias and ~1 % noise of the path reference at this size.
+    assert np.all((ratio > 0.96) & (ratio < 1.04)), ratio
     info = ic.metadata["prepare"]
     assert info["records"] > 10 and info["mean_records_per_lookup"] >= 1.0
 
