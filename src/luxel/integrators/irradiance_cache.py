@@ -26,7 +26,12 @@ How the cache is built (``prepare``), deterministically
     3. Bounces. With ``max_bounces = 0`` (the default) every gather ray is the start of
        a path traced on (``path.trace``: NEE, MIS, Russian roulette), so a record holds
        the light of all bounces in one gather, unbiased (Mitsuba 0.6's ``irrcache``
-       gathers through its nested path tracer the same way). With ``max_bounces > 1``,
+       gathers through its nested path tracer the same way). Then, ``regathers``
+       (default 0) times, every record is gathered again with the cache looked up at
+       its rays' diffuse hits (a hit the cache misses is traced on as a path): each
+       regathered record averages the noise of the many records its rays reach, which
+       smooths the cache for far less than more path-traced rays would cost (it is
+       Radiance's ``-ab 2`` with an unbiased first level). With ``max_bounces > 1``,
        generations instead: every record is gathered again with the previous
        generation's cache looked up at the gather rays' diffuse hits (the ``-ab``
        bounces of Radiance); gather hits that missed become new records (deduplicated
@@ -68,6 +73,14 @@ max_bounces : int, default 0
 min_depth : int, default 1
     Shortest path counted in the final render, in segments, as in ``path``: 3 leaves
     out direct light and emission seen directly (an indirect-only image).
+regathers : int, default 0
+    With ``max_bounces = 0``: regathers with cache lookups at the hits (step 3 below);
+    0 keeps the path-traced gathers as they are.
+gather_error : float, default 0.05
+    Adaptive gathers: a record whose estimated relative standard error (luminance,
+    from neighbouring cells) exceeds this gets another round of ``M x N`` rays, up to
+    ``gather_rounds`` (default 8) rounds; 0 = always one round. Scenes lit through many
+    noisy bounces (veach-ajar) need several rounds to be free of blotches.
 weight : str, default "ward"
     ``"ward"`` (Ward 1988 with the K&G offset) or ``"tabellion"`` (T&L 2004).
 max_depth : int, default -1
@@ -176,22 +189,30 @@ OPTIONS: dict[str, tuple[type, object, str]] = {
     "neighbour_clamp": (bool, True, "triangle-inequality clamping of radii"),
     "prepass": (int, 16, "pixel spacing of the first pre-pass grid (power of two)"),
     "max_bounces": (
-        int, 0, "bounces in the gathers: 0 = all (path-traced), 1 = single, >1 = cached"
+        int,
+        0,
+        "bounces in the gathers: 0 = all (path-traced), 1 = single, >1 = cached",
     ),
     "weight": (str, "ward", "ward | tabellion"),
     "max_depth": (int, -1, "longest path of the final render, -1 = no limit"),
     "rr_depth": (int, 5, "segments before Russian roulette (fallback paths)"),
     "min_depth": (int, 1, "shortest path counted in segments (3 = indirect only)"),
+    "gather_error": (float, 0.05, "relative std error a record's gather aims for"),
+    "gather_rounds": (int, 8, "most rounds of M x N rays per record (adaptive)"),
+    "regathers": (int, 0, "max_bounces=0: regathers with lookups at the gather hits"),
 }
 
 # Row layout of the options array.
 _A, _M, _N, _MIN_PX, _MAX_PX, _MIN_R, _MAX_R, _GRAD, _GLIMIT, _NCLAMP = range(10)
 _PREPASS, _BOUNCES, _WEIGHT, _MAX_DEPTH, _RR_DEPTH, _MIN_DEPTH = range(10, 16)
+_GATHER_ERROR, _GATHER_ROUNDS, _REGATHERS = range(16, 19)
 
 #: Seed offset of the cache's own random numbers (distinct from the render's streams).
 _CACHE_SEED = 0x1CAC4E
 #: Sampler of the gathers: independent (the M x N strata do the stratifying).
 _GATHER_SAMPLER = 0
+#: Stream offset between adaptive gather rounds (pass ids stay far below it).
+_ROUND_STRIDE = 1 << 20
 #: Seed offset of the paths traced on from gather rays (``max_bounces = 0``).
 _TAIL_SEED = 0x7A11
 #: Gather hits that missed the cache kept per record (candidates for new records).
@@ -220,6 +241,9 @@ def options_array(
     max_depth: int = -1,
     rr_depth: int = 5,
     min_depth: int = 1,
+    gather_error: float = 0.05,
+    gather_rounds: int = 8,
+    regathers: int = 0,
 ) -> np.ndarray:
     if not 0.0 < a <= 2.0:
         raise ValueError("a must be in (0, 2]")
@@ -239,7 +263,13 @@ def options_array(
         raise ValueError("rr_depth must be >= 1")
     if min_depth < 1:
         raise ValueError("min_depth must be >= 1")
-    row = np.zeros(16)
+    if not gather_error >= 0.0:
+        raise ValueError("gather_error must be >= 0 (0 = one round of M x N rays)")
+    if gather_rounds < 1:
+        raise ValueError("gather_rounds must be >= 1")
+    if regathers < 0:
+        raise ValueError("regathers must be >= 0")
+    row = np.zeros(19)
     row[_A] = a
     row[_M] = m
     row[_N] = n
@@ -256,6 +286,9 @@ def options_array(
     row[_MAX_DEPTH] = max_depth_option(max_depth)
     row[_RR_DEPTH] = rr_depth
     row[_MIN_DEPTH] = min_depth
+    row[_GATHER_ERROR] = gather_error
+    row[_GATHER_ROUNDS] = gather_rounds
+    row[_REGATHERS] = regathers
     return row
 
 
@@ -290,16 +323,17 @@ def _gather_ray(scene, cache, o_p, o_ng, w, emitted, lookups, a, mode, gradients
 
     Emission (only when ``emitted``), plus direct light at the hit, plus, when
     ``lookups``, the cache's indirect irradiance times albedo / pi at a diffuse hit.
-    Returns ``(L, dist, miss, hit_p, hit_ng, hit_n)``; ``miss`` is True when a lookup
-    found no record (the hit then gets no indirect term).
+    Returns ``(L, dist, miss, hit_p, hit_ng, hit_n)``; with ``lookups``, ``miss`` is 1
+    when a diffuse hit's lookup found no record and 2 at a hit of another material
+    (neither gets an indirect term), else 0.
     """
     zero = (0.0, 0.0, 0.0)
     origin = spawn_origin(o_p, o_ng, w)
     t, prim, b1, b2 = intersect_closest(scene, origin, w, 0.0, np.inf)
     if prim < 0:
         if emitted:
-            return env_Le(scene, w), np.inf, False, zero, zero, zero
-        return zero, np.inf, False, zero, zero, zero
+            return env_Le(scene, w), np.inf, 0, zero, zero, zero
+        return zero, np.inf, 0, zero, zero, zero
     p, ng, ns, u, v, dpdu, dpdv, shape = surface_interaction(
         scene, scene.shape_flags, origin, w, t, prim, b1, b2
     )
@@ -314,7 +348,7 @@ def _gather_ray(scene, cache, o_p, o_ng, w, emitted, lookups, a, mode, gradients
     base = base_color(scene, mat, u, v)
     s, tt = shading_frame(ns, dpdu)
     wo_local = to_local(wo, s, tt, ns)
-    miss = False
+    miss = 2 if lookups and tag != MAT_DIFFUSE else 0
     n_face = face_forward(ns, wo)
     if not bsdf_is_delta(tag, params):
         Ld = _direct_at(scene, p, ng, wo_local, s, tt, ns, tag, params, base, uc, ul[0],
@@ -327,20 +361,22 @@ def _gather_ray(scene, cache, o_p, o_ng, w, emitted, lookups, a, mode, gradients
                 L = (L[0] + base[0] * k * E[0], L[1] + base[1] * k * E[1],
                      L[2] + base[2] * k * E[2])  # fmt: skip
             else:
-                miss = True
+                miss = 1
     return L, t, miss, p, face_forward(ng, wo), n_face
 
 
 @device
 def _gather(scene, cache, p, ng, n, M, N, seed, pixel, index, emitted, lookups, a,
             mode, gradients, tail, max_depth, rr_depth, Lbuf, rbuf, out_E, out_gr,
-            out_gt, miss_p, miss_ng, miss_n):  # fmt: skip
+            out_gt, out_var, miss_p, miss_ng, miss_n):  # fmt: skip
     """Compute one record at ``p`` (normal ``n``, geometric normal ``ng``).
 
     With ``tail`` each gather ray is continued as a path (``path.trace``, at most
-    ``max_depth`` segments from ``p``, roulette after ``rr_depth``): all bounces at once.
+    ``max_depth`` segments from ``p``, roulette after ``rr_depth``): all bounces at once;
+    with ``tail`` and ``lookups``, only the rays whose hit the cache misses are.
 
-    Writes ``out_E (3,)``, ``out_gr (3, 3)``, ``out_gt (3, 3)`` and returns
+    Writes ``out_E (3,)``, ``out_gr (3, 3)``, ``out_gt (3, 3)``, the estimated variance
+    of ``E`` to ``out_var (3,)`` and returns
     ``(r_harmonic, r_min, misses)``; the hits of the first ``misses`` gather rays (in
     ray order, at most ``miss_p.shape[0]``) whose lookup missed the cache are written to
     ``miss_p``, ``miss_ng``, ``miss_n (K, 3)``.
@@ -372,21 +408,22 @@ def _gather(scene, cache, p, ng, n, M, N, seed, pixel, index, emitted, lookups, 
             sp = math.sin(phi)
             wl = (sin_theta * cp, sin_theta * sp, cos_theta)
             w = to_world(wl, s, t, n)
-            if tail:
-                # The ray's own stream: (tail seed, record stream, ray) (Sample
-                # dimensions as in `path`.) min_depth 2 leaves the hit's emission to
+            miss = 0
+            if lookups or not tail:
+                L, dist, miss, hp, hng, hn = _gather_ray(
+                    scene, cache, p, ng, w, emitted, lookups, a, mode, gradients, uc, ul
+                )
+            if tail and (miss != 0 or not lookups):
+                # The ray's own stream: (tail seed, record stream, ray) (sample
+                # dimensions as in `path`). min_depth 2 leaves the hit's emission to
                 # the final render's light sampling unless total irradiance is asked.
+                # With lookups, only a hit the cache misses is traced on this way.
                 L, dist = trace(
                     scene, max_depth, rr_depth, 1 if emitted else 2,
                     spawn_origin(p, ng, w), w, _GATHER_SAMPLER, seed ^ _TAIL_SEED,
                     pixel, index * (M * N) + ray, 1,
                 )  # fmt: skip
-                miss = False
-            else:
-                L, dist, miss, hp, hng, hn = _gather_ray(
-                    scene, cache, p, ng, w, emitted, lookups, a, mode, gradients, uc, ul
-                )
-            if miss and misses < miss_p.shape[0]:
+            if miss == 1 and misses < miss_p.shape[0]:
                 for x in range(3):
                     miss_p[misses, x] = hp[x]
                     miss_ng[misses, x] = hng[x]
@@ -468,6 +505,21 @@ def _gather(scene, cache, p, ng, n, M, N, seed, pixel, index, emitted, lookups, 
                     dL = (Lbuf[here, c] - Lbuf[prev, c]) * f
                     for x in range(3):
                         out_gt[c, x] += dL * vkm[x]
+    # ---- Variance of E: neighbouring azimuth cells (k, k+1) taken as one stratum ----
+    # of two samples, whose variance (L_a - L_b)^2 / 2 stands for both (the estimate
+    # Radiance's ambient super-sampling ranks its divisions by): Var(E) ~ scale^2
+    # sum over pairs (L_a - L_b)^2. Smooth variation across the pair inflates it a
+    # little, so it errs toward more rays. An odd last cell goes unpaired.
+    for c in range(3):
+        out_var[c] = 0.0
+    for j in range(M):
+        for k in range(0, N - 1, 2):
+            here = j * N + k
+            for c in range(3):
+                dL = Lbuf[here, c] - Lbuf[here + 1, c]
+                out_var[c] += dL * dL
+    for c in range(3):
+        out_var[c] *= scale * scale
     # Harmonic mean distance (Ward et al. 1988): escaped rays count as infinitely far.
     r_harm = (M * N) / inv_sum if inv_sum > 0.0 else np.inf
     return r_harm, r_min, misses
@@ -488,7 +540,8 @@ def compute_records(scene, cache, points, gnormals, normals, pixels, indices, se
     Returns ``E (n, 3)``, ``grad_r (n, 3, 3)``, ``grad_t (n, 3, 3)``, ``r_harmonic``,
     ``r_min (n,)``, and per record the first gather hit that missed the cache:
     ``misses (n,) int64`` and their hits ``miss_p``, ``miss_ng``, ``miss_n``
-    ``(n, MISSES_KEPT, 3)`` (see ``_gather``).
+    ``(n, MISSES_KEPT, 3)`` (see ``_gather``), and ``var (n, 3)``, the estimated
+    variance of each ``E``.
     """
     n = points.shape[0]
     depth_limit = max_depth if max_depth > 0 else 2**31 - 1
@@ -501,6 +554,7 @@ def compute_records(scene, cache, points, gnormals, normals, pixels, indices, se
     miss_p = np.zeros((n, MISSES_KEPT, 3))
     miss_ng = np.zeros((n, MISSES_KEPT, 3))
     miss_n = np.zeros((n, MISSES_KEPT, 3))
+    var = np.zeros((n, 3))
     for i in numba.prange(n):
         Lbuf = np.empty((M * N, 3))
         rbuf = np.empty(M * N)
@@ -510,12 +564,12 @@ def compute_records(scene, cache, points, gnormals, normals, pixels, indices, se
         r_harm, r_min, m = _gather(
             scene, cache, p, ng, nn, M, N, seed, pixels[i], indices[i], emitted,
             lookups, a, mode, gradients, tail, depth_limit, rr_depth,
-            Lbuf, rbuf, E[i], gr[i], gt[i], miss_p[i], miss_ng[i], miss_n[i],
+            Lbuf, rbuf, E[i], gr[i], gt[i], var[i], miss_p[i], miss_ng[i], miss_n[i],
         )  # fmt: skip
         rh[i] = r_harm
         rm[i] = r_min
         miss[i] = m
-    return E, gr, gt, rh, rm, miss, miss_p, miss_ng, miss_n
+    return E, gr, gt, rh, rm, miss, miss_p, miss_ng, miss_n, var
 
 
 # ---- Pixel probes: where the pre-pass needs records ------------------------------------
@@ -790,7 +844,16 @@ class _Builder:
         sec[phase] = sec.get(phase, 0.0) + time.perf_counter() - t0
 
     # -- kernels --
-    def gather(self, points, gnormals, normals, pixels, indices, lookups: bool):
+    @property
+    def generations(self) -> int:
+        """Gathers per record: path-traced then ``regathers`` more with lookups (tail
+        mode), or ``max_bounces`` generations."""
+        if self.tail:
+            return 1 + int(self.opts[_REGATHERS])
+        return int(self.opts[_BOUNCES])
+
+    def gather(self, points, gnormals, normals, pixels, indices, lookups: bool,
+               adaptive: bool = True):  # fmt: skip
         t0 = time.perf_counter()
         cache, a = self.cache, self.a
         if lookups:
@@ -802,14 +865,74 @@ class _Builder:
             wide = Records(**{**rec.arrays(), "radius": _SECONDARY_REACH * rec.radius})
             cache = octree_arrays(wide, self.lo, self.side)
             a = min(2.0, _SECONDARY_REACH * a)
-        out = compute_records(
-            self.data, cache, points, gnormals, normals,
-            np.ascontiguousarray(pixels, np.int64),
-            np.ascontiguousarray(indices, np.int64), self.seed, self.M, self.N, False,
-            lookups, a, self.mode, self.gradients, self.tail,
-            int(self.opts[_MAX_DEPTH]), int(self.opts[_RR_DEPTH]),
-        )  # fmt: skip
+        pixels = np.ascontiguousarray(pixels, np.int64)
+        indices = np.ascontiguousarray(indices, np.int64)
+
+        def run(sel, rnd):
+            return compute_records(
+                self.data, cache, points[sel], gnormals[sel], normals[sel], pixels[sel],
+                indices[sel] + rnd * _ROUND_STRIDE, self.seed, self.M, self.N, False,
+                lookups, a, self.mode, self.gradients, self.tail,
+                int(self.opts[_MAX_DEPTH]), int(self.opts[_RR_DEPTH]),
+            )  # fmt: skip
+
+        out = list(run(np.arange(len(points)), 0))
+        if adaptive:
+            out = self._refine(out, run)
         self._timed("gather", t0)
+        return out
+
+    def _refine(self, out, run):
+        """Adaptive gathers: records whose estimated relative standard error exceeds
+        ``gather_error`` get further rounds of ``M x N`` rays (new random streams),
+        averaged in, up to ``gather_rounds`` in all (Radiance's ambient super-sampling
+        spends extra rays where a gather's variance is high in the same spirit).
+
+        The error is measured on luminance against ``E + 0.1 median(E)``, so records
+        in near-darkness do not take every round. Each round's random numbers come
+        from the record's stream and the round number: deterministic.
+        """
+        target = float(self.opts[_GATHER_ERROR])
+        rounds_max = int(self.opts[_GATHER_ROUNDS])
+        E, gr, gt, rh, rm = out[0], out[1], out[2], out[3], out[4]
+        var = out[9]
+        n = E.shape[0]
+        if n == 0 or rounds_max <= 1 or target <= 0.0:
+            return out
+        lum = np.array([0.2126, 0.7152, 0.0722])
+        rounds = np.ones(n)
+        E_sum, gr_sum, gt_sum, var_sum = E.copy(), gr.copy(), gt.copy(), var.copy()
+        with np.errstate(divide="ignore"):
+            inv_sum = np.where(np.isfinite(rh), 1.0 / rh, 0.0)
+        r_min = rm.copy()
+        floor = 0.1 * float(np.median(E @ lum))
+        for rnd in range(1, rounds_max):
+            mean_lum = (E_sum @ lum) / rounds
+            err = np.sqrt(np.maximum(var_sum @ (lum * lum), 0.0)) / rounds
+            sel = np.flatnonzero(err > target * (mean_lum + floor))
+            if sel.size == 0:
+                break
+            more = run(sel, rnd)
+            E_sum[sel] += more[0]
+            gr_sum[sel] += more[1]
+            gt_sum[sel] += more[2]
+            var_sum[sel] += more[9]
+            with np.errstate(divide="ignore"):
+                inv_sum[sel] += np.where(np.isfinite(more[3]), 1.0 / more[3], 0.0)
+            r_min[sel] = np.minimum(r_min[sel], more[4])
+            rounds[sel] += 1
+        self.stats.setdefault("gather_rounds", []).append(
+            {"records": n, "rays_per_record": float(rounds.mean()) * self.M * self.N,
+             "max_rounds_used": int(rounds.max())}
+        )  # fmt: skip
+        with np.errstate(divide="ignore"):
+            rh_all = np.where(inv_sum > 0.0, rounds / inv_sum, np.inf)
+        out[0] = E_sum / rounds[:, None]
+        out[1] = gr_sum / rounds[:, None, None]
+        out[2] = gt_sum / rounds[:, None, None]
+        out[3] = rh_all
+        out[4] = r_min
+        out[9] = var_sum / (rounds * rounds)[:, None]
         return out
 
     def probe(self, xs, ys):
@@ -912,7 +1035,10 @@ class _Builder:
                     break
                 pixels = (ys[miss] * width + xs[miss]).astype(np.int64)
                 index = np.full(miss.size, pass_id, np.int64)
-                out = self.gather(P[miss], NG[miss], NS[miss], pixels, index, False)
+                # Adaptive rounds only where no regather follows (it averages the
+                # noise of many records at its hits, which is far cheaper).
+                out = self.gather(P[miss], NG[miss], NS[miss], pixels, index, False,
+                                  adaptive=self.generations == 1)  # fmt: skip
                 new = self.make_records(P[miss], NS[miss], fp[miss], pixels, out)
                 self.add(new, NG[miss], pixels, index)
                 self.update_radii()
@@ -922,14 +1048,15 @@ class _Builder:
     def bounce_generations(self) -> None:
         """Multi-bounce: regather every record with the last generation's cache."""
         n_pixels = self.resolution[0] * self.resolution[1]
-        for g in range(2, int(self.opts[_BOUNCES]) + 1):
+        last = self.generations
+        for g in range(2, last + 1):
             rec = self.records
             if len(rec) == 0:
                 return
             # Each record's own stream: the same rays as its first gather, one more
             # bounce at their hits.
             out = self.gather(rec.p, self.ng, rec.n, self.stream_pixel,
-                              self.stream_index, True)  # fmt: skip
+                              self.stream_index, True, adaptive=g == last)  # fmt: skip
             regathered = self.make_records(rec.p, rec.n, rec.footprint, rec.pixel, out)
             self.records = regathered
             # Gather hits that found no record become records of their own: the first
@@ -943,7 +1070,7 @@ class _Builder:
                 self.next_candidate += cand.size
                 index = np.full(cand.size, 1000 + g, np.int64)
                 extra_out = self.gather(mp[cand], mng[cand], mn[cand], pixels, index,
-                                        True)  # fmt: skip
+                                        True, adaptive=g == last)  # fmt: skip
                 extra = self.make_records(mp[cand], mn[cand], np.zeros(cand.size),
                                           np.full(cand.size, -1), extra_out)  # fmt: skip
                 self.add(extra, mng[cand], pixels, index)
@@ -1094,6 +1221,7 @@ def prepare(ctx: PrepareContext) -> tuple[tuple, dict[str, Any]]:
         "mean_records_per_lookup": float(used[status == 1].mean()) if hits else 0.0,
         "mean_radius": float(records.radius.mean()) if len(records) else 0.0,
         "passes": stats["passes"],
+        "gather_rounds": stats.get("gather_rounds", []),
         "phase_seconds": {**stats["phase_seconds"], "total": time.perf_counter() - t0},
     }
     return aux, info
