@@ -151,6 +151,52 @@ def test_path_traced_gather_sees_every_bounce_in_a_furnace(emitted):
     np.testing.assert_allclose(mean, expected, atol=4.5 * err.max() + 1e-9)
 
 
+def test_gather_variance_estimate_matches_the_spread_of_records():
+    # In the furnace every cell's radiance has the same distribution, so the
+    # neighbouring-cell estimate of Var(E) (what the adaptive gathers act on) must
+    # match the variance of E across independent streams.
+    a, Le, streams = 0.6, 1.0, 64
+    data = compile_scene(furnace(a, Le))
+    points = np.tile([0.0, -2.0, 0.0], (streams, 1))
+    up = np.tile([0.0, 1.0, 0.0], (streams, 1))
+    empty = octree_arrays(Records.empty(), np.zeros(3), 1.0)
+    out = compute_records(
+        data, empty, points, up, up, np.arange(streams, dtype=np.int64),
+        np.zeros(streams, np.int64), 5, 4, 8, False, False, 0.15, WEIGHT_WARD, True,
+        True, -1, 5,
+    )  # fmt: skip
+    E, var = out[0], out[9]
+    ratio = var.mean(axis=0) / E.var(axis=0, ddof=1)
+    # The sample variance of 64 values is itself uncertain by sqrt(2/63) ~ 18 %.
+    assert np.all((ratio > 0.6) & (ratio < 1.6)), ratio
+
+
+def test_adaptive_gathers_add_rounds_only_where_the_error_asks():
+    kw = dict(integrator="irradiance_cache", spp=1, seed=3)
+    base = {"m": 4, "n": 8, "prepass": 4}
+    # Under a uniform sky every ray sees the same radiance: no variance, one round.
+    sky = luxel.render(sky_scene(False), options={**base, "gather_error": 0.01}, **kw)
+    assert all(g["rays_per_record"] == 32
+               for g in sky.metadata["prepare"]["gather_rounds"])  # fmt: skip
+    # In the furnace the path-traced rays are noisy: a tight target takes every round.
+    hot = luxel.render(furnace(0.6, 1.0),
+                       options={**base, "gather_error": 1e-4, "gather_rounds": 3},
+                       **kw)  # fmt: skip
+    rounds = hot.metadata["prepare"]["gather_rounds"]
+    assert rounds and all(g["max_rounds_used"] == 3 for g in rounds)
+    off = luxel.render(furnace(0.6, 1.0), options={**base, "gather_error": 0.0}, **kw)
+    assert off.metadata["prepare"]["gather_rounds"] == []
+
+
+@pytest.mark.parametrize("options", [{"regathers": 1}, {"gather_error": 0.01}])
+def test_furnace_render_with_regathers_or_more_rays_stays_unbiased(options, stats):
+    a, Le = 0.5, 1.0
+    image = luxel.render(furnace(a, Le), integrator="irradiance_cache", spp=16, seed=2,
+                         options={"m": 8, "n": 16, "prepass": 4, **options})  # fmt: skip
+    mean, err = stats(image.pixels)
+    np.testing.assert_allclose(mean, Le / (1.0 - a), rtol=0.02, atol=4.5 * err.max())
+
+
 @pytest.mark.parametrize("min_depth", [1, 3])
 def test_furnace_render_is_le_over_one_minus_albedo(min_depth, stats):
     # L = Le / (1 - a); paths of >= 3 segments carry Le a^2 / (1 - a).
