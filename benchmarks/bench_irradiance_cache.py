@@ -149,7 +149,15 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("docs/irradiance-cache"))
     parser.add_argument("--veach", action="store_true", help="also veach-ajar (slow)")
     parser.add_argument("--skip-sweeps", action="store_true")
+    parser.add_argument(
+        "--report",
+        action="store_true",
+        help="print the markdown tables of OUT/results.json and stop",
+    )
     args = parser.parse_args()
+    if args.report:
+        print(markdown(json.loads((args.out / "results.json").read_text())))
+        return
     args.out.mkdir(parents=True, exist_ok=True)
     scene = luxel.load()
     res = (args.resolution, args.resolution)
@@ -217,6 +225,63 @@ def main() -> None:
             strip([study.ref] + [r["pixels"] for r in rows],
                   args.out / "veach_ajar.png", scale=3)  # fmt: skip
     (args.out / "results.json").write_text(json.dumps(results, indent=1))
+    print(markdown(results))
+
+
+def markdown(results: dict) -> str:
+    """The tables of docs/irradiance-cache.md, from ``results.json``."""
+
+    def f(x, fmt="{:.5f}"):
+        return "-" if x is None else fmt.format(x)
+
+    lines = []
+    for name in ("cornell", "cornell_indirect", "veach_ajar"):
+        if name not in results:
+            continue
+        r = results[name]
+        lines += [
+            f"#### {name} (reference noise {r['ref_noise']:.6f} subtracted)",
+            "",
+            "| path spp | time (s) | relMSE | FLIP |",
+            "|---:|---:|---:|---:|",
+        ]
+        for p in r["path"]:
+            lines.append(f"| {p['spp']} | {p['time']:.2f} | {f(p['relmse'])} | "
+                         f"{f(p['flip'], '{:.4f}')} |")  # fmt: skip
+        lines += ["", "| irradiance_cache | spp | records | rays/record | pre-pass (s) | "
+                  "total (s) | relMSE | FLIP | path needs (s) | factor | mean / ref |",
+                  "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]  # fmt: skip
+        for c in r["irradiance_cache"]:
+            mean = " / ".join(f"{m:.3f}" for m in c["mean_ratio"])
+            lines.append(
+                f"| {c['label'] or 'defaults'} | {c['spp']} | {c['records']} | "
+                f"{f(c['rays_per_record'], '{:.0f}')} | {c['prepare_s']:.2f} | "
+                f"{c['time']:.2f} | {f(c['relmse'])} | {f(c['flip'], '{:.4f}')} | "
+                f"{c['path_time_same_error']:.2f} | {c['speedup']:.2f}x | {mean} |"
+            )
+        if "equal_time" in r:
+            e = r["equal_time"]
+            lines += ["", f"Equal time ({e['seconds']:.2f} s): path {e['path_spp']} spp "
+                      f"relMSE {e['path_relmse']:.5f} FLIP {f(e['path_flip'], '{:.4f}')}"
+                      f"; irradiance_cache 16 spp relMSE {e['ic_relmse']:.5f} FLIP "
+                      f"{f(e['ic_flip'], '{:.4f}')}."]  # fmt: skip
+        lines.append("")
+    for key, title in (("ablation", "ablation (indirect only, 256 spp)"),
+                       ("a_sweep", "a (indirect only, 64 spp)")):  # fmt: skip
+        if key not in results:
+            continue
+        lines += [
+            f"| {title} | records | records/lookup | pre-pass (s) | total (s) | "
+            "relMSE | FLIP |",
+            "|---|---:|---:|---:|---:|---:|---:|",
+        ]
+        for c in results[key]:
+            lines.append(f"| {c['label']} | {c['records']} | "
+                         f"{c['records_per_lookup']:.1f} | {c['prepare_s']:.2f} | "
+                         f"{c['time']:.2f} | {f(c['relmse'])} | "
+                         f"{f(c['flip'], '{:.4f}')} |")  # fmt: skip
+        lines.append("")
+    return "\n".join(lines)
 
 
 def plot_sweep(sweep: list[dict], res, path: Path) -> None:

@@ -232,6 +232,13 @@ def _build_parser() -> argparse.ArgumentParser:
         "it there",
     )
     r.add_argument(
+        "--diagnostics",
+        default=None,
+        metavar="PNG",
+        help="irradiance_cache: also write the image overlaid with the records' "
+        "positions (white dots) and a blue-to-red heat map of their radii",
+    )
+    r.add_argument(
         "--exposure",
         type=float,
         default=None,
@@ -628,6 +635,7 @@ def _render(args: argparse.Namespace) -> int:
             spp=spp,
         )
 
+    diagnostics = _diagnostics_setup(args, scene)
     try:
         image = luxel.render(
             scene,
@@ -643,7 +651,7 @@ def _render(args: argparse.Namespace) -> int:
             time_limit=args.time_limit,
             options=options,
             progress=report,
-            cache_file=args.cache_file,
+            cache_file=args.cache_file or diagnostics.cache_file,
             checkpoint=args.checkpoint,
             checkpoint_interval=args.checkpoint_interval,
             resume=args.resume,
@@ -675,6 +683,8 @@ def _render(args: argparse.Namespace) -> int:
     if out.suffix.lower() == ".png" and not args.no_exr:
         image.save(out.with_suffix(".exr"))
         written.append(out.with_suffix(".exr"))
+    if args.diagnostics is not None:
+        written.append(diagnostics.write(scene, image))
     m = image.metadata
     if not args.quiet:
         console.print(
@@ -688,6 +698,53 @@ def _render(args: argparse.Namespace) -> int:
                 "and were dropped[/]"
             )
     return 0
+
+
+class _Diagnostics:
+    """``--diagnostics``: the cache the render builds goes to a file (the user's
+    ``--cache-file`` or a temporary one) so that the overlay reads the same records
+    instead of building them again."""
+
+    def __init__(self, path: Path | None, cache_file: Path | None) -> None:
+        self.path = path
+        self.cache_file = cache_file
+        self._tmp: Any = None
+
+    def write(self, scene: Any, image: Any) -> Path:
+        from luxel.integrators.irradiance_cache import diagnostic_image
+        from luxel.io.images import write_image
+
+        assert self.path is not None
+        m = image.metadata
+        options = dict(m["options"])
+        sized = type(scene)(
+            **{**scene.__dict__,
+               "camera": scene.camera.with_resolution(tuple(m["resolution"]))}
+        )  # fmt: skip
+        overlay = diagnostic_image(image.pixels, sized, options=options, seed=m["seed"],
+                                   cache_file=self.cache_file)  # fmt: skip
+        write_image(self.path, overlay, srgb=False)
+        if self._tmp is not None:
+            self._tmp.cleanup()
+        return self.path
+
+
+def _diagnostics_setup(args: argparse.Namespace, scene: Any) -> _Diagnostics:
+    if args.diagnostics is None:
+        return _Diagnostics(None, None)
+    if (args.integrator or scene.settings.integrator) != "irradiance_cache":
+        raise _usage("--diagnostics needs --integrator irradiance_cache")
+    path = Path(args.diagnostics)
+    if path.suffix.lower() != ".png":
+        raise _usage(f"--diagnostics writes a PNG, not {path.name!r}")
+    if args.cache_file is not None:
+        return _Diagnostics(path, Path(args.cache_file))
+    import tempfile
+
+    tmp = tempfile.TemporaryDirectory(prefix="luxel-irc-")
+    diag = _Diagnostics(path, Path(tmp.name) / "records.npz")
+    diag._tmp = tmp
+    return diag
 
 
 def _view(args: argparse.Namespace) -> int:

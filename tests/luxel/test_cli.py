@@ -156,6 +156,7 @@ def test_help_explains_every_option(capsys):
         "--quiet",
         "--define",
         "--cache-file",
+        "--diagnostics",
     ):
         assert option in text
 
@@ -190,3 +191,25 @@ def test_cache_file_needs_an_integrator_with_a_pre_pass(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "keeps no cache" in err
     assert not out.exists() and not cache.exists()
+
+
+def test_diagnostics_overlay_of_the_irradiance_cache(tmp_path, capsys):
+    from PIL import Image
+
+    out, diag = tmp_path / "out.png", tmp_path / "records.png"
+    code = main(["render", "--integrator", "irradiance_cache", "--resolution", "24x16",
+                 "--spp", "1", "-q", "--no-exr", "--option", "m=4", "--option", "n=8",
+                 "--option", "prepass=4", "--diagnostics", str(diag), "-o",
+                 str(out)])  # fmt: skip
+    assert code == 0
+    with Image.open(diag) as im:
+        assert im.size == (24, 16)
+        pixels = np.asarray(im.convert("RGB"))
+    # Record dots are pure white; most pixels are image + heat map.
+    white = np.all(pixels == 255, axis=2)
+    assert 0 < white.sum() < white.size
+    # Only the irradiance cache has records to show.
+    code = main(["render", "--resolution", "8x8", "--spp", "1", "-q", "--no-exr",
+                 "--diagnostics", str(tmp_path / "d.png"), "-o",
+                 str(tmp_path / "o.png")])  # fmt: skip
+    assert code == 2 and "irradiance_cache" in capsys.readouterr().err
