@@ -14,10 +14,13 @@ import numpy as np
 from luxel.cameras.differentials import hit_differentials
 from luxel.textures.bump import (
     BUMP_HEIGHT,
+    BUMP_NORMAL,
     QUAD_COARSE,
     QUAD_FINE,
     derivative_texels_uv,
     height_texels_uv,
+    normal_map_gradient,
+    normal_texels_uv,
     perturb_normal,
     quad_derivatives,
     quad_uv,
@@ -88,26 +91,57 @@ def _bump_map(info, b, u, v):
 
 
 @device
-def bumped_normal(scene, mat, ns, dpdu, dpdv, u, v):
+def bumped_normal(scene, mat, ns, dpdu, dpdv, u, v, prim, b1, b2):
     """The shading normal after the material's bump map, ``ns`` when it has none.
 
     The surface gradient (``luxel.textures.bump``) is taken along the surface's own
     parameter directions: ``sigma = (dp/du, dp/dv)`` with ``beta = scale (dh/du,
     dh/dv)``, which is what the screen-space form gives through the chain rule, and
-    needs no ray differentials, so every bounce of a path is bumped alike.
+    needs no ray differentials, so every bounce of a path is bumped alike. A normal
+    map reads the MikkTSpace tangent of triangle ``prim`` at barycentrics ``(b1,
+    b2)`` (``SceneData.tri_tangent``).
     """
     b = scene.mat_bump[mat]
     if b < 0:
         return ns
-    return _bump_surface(scene.bump_texels, scene.bump_info, b, ns, dpdu, dpdv, u, v)
+    return _bump_surface(scene.bump_texels, scene.bump_info, scene.tri_tangent, b, ns,
+                         dpdu, dpdv, u, v, prim, b1, b2)  # fmt: skip
+
+
+@device
+def _hit_tangent(tangents, prim, b1, b2, ns, dpdu, dpdv):
+    """The tangent and bitangent sign at a hit: the triangle's interpolated
+    MikkTSpace tangent (not renormalised, as MikkTSpace asks), or for primitives
+    without (spheres) ``dp/du`` and the sign of the ``(dp/du, dp/dv, n)`` frame."""
+    if prim < tangents.shape[0]:
+        tv = tangents[prim]
+        b0 = 1.0 - b1 - b2
+        t = (
+            b0 * tv[0, 0] + b1 * tv[1, 0] + b2 * tv[2, 0],
+            b0 * tv[0, 1] + b1 * tv[1, 1] + b2 * tv[2, 1],
+            b0 * tv[0, 2] + b1 * tv[1, 2] + b2 * tv[2, 2],
+        )
+        w = b0 * tv[0, 3] + b1 * tv[1, 3] + b2 * tv[2, 3]
+        return t, (1.0 if w >= 0.0 else -1.0)
+    sign = 1.0 if dot(cross(ns, dpdu), dpdv) >= 0.0 else -1.0
+    return normalize(dpdu), sign
 
 
 # The bump work itself is a real call (not inlined into every integrator's every call
-# site): it runs only on bumped materials, takes two arrays rather than the scene, and
+# site): it runs only on bumped materials, takes arrays rather than the scene, and
 # inlined it made the cold compile of the path kernel ~25 % longer (60.8 s).
 @device(forceinline=False)
-def _bump_surface(texels, info, b, ns, dpdu, dpdv, u, v):
+def _bump_surface(texels, info, tangents, b, ns, dpdu, dpdv, u, v, prim, b1, b2):
     off, wid, hgt, filt, su, sv, tu, tv = _bump_map(info, b, u, v)
+    if info[b, 3] == BUMP_NORMAL:
+        x, y, z = normal_texels_uv(texels, off, wid, hgt, tu, tv)
+        t, sign = _hit_tangent(tangents, prim, b1, b2, ns, dpdu, dpdv)
+        # The map's scale on x and y (glTF normalTexture.scale); a mirroring uv
+        # mapping mirrors them too.
+        k = info[b, 5]
+        x *= k if su >= 0.0 else -k
+        y *= k if sv >= 0.0 else -k
+        return perturb_normal(ns, normal_map_gradient(ns, t, sign, x, y, z))
     if info[b, 3] == BUMP_HEIGHT:
         _, dhdu, dhdv = height_texels_uv(texels, off, wid, hgt, tu, tv, filt)
     else:
@@ -120,7 +154,7 @@ def _bump_surface(texels, info, b, ns, dpdu, dpdv, u, v):
 
 @device
 def bumped_normal_at_camera_hit(
-    scene, mat, p, ns, dpdu, dpdv, u, v, d, rx_o, rx_d, ry_o, ry_d, pixel
+    scene, mat, p, ns, dpdu, dpdv, u, v, prim, b1, b2, d, rx_o, rx_d, ry_o, ry_d, pixel
 ):
     """:func:`bumped_normal` at a camera ray's hit, where screen space is defined.
 
@@ -134,22 +168,24 @@ def bumped_normal_at_camera_hit(
     if b < 0:
         return ns
     width = int(scene.camera[14])
-    return _bump_camera(scene.bump_texels, scene.bump_info, width, b, p, ns, dpdu,
-                        dpdv, u, v, d, rx_o, rx_d, ry_o, ry_d, pixel)  # fmt: skip
+    return _bump_camera(scene.bump_texels, scene.bump_info, scene.tri_tangent, width, b,
+                        p, ns, dpdu, dpdv, u, v, prim, b1, b2, d, rx_o, rx_d, ry_o,
+                        ry_d, pixel)  # fmt: skip
 
 
 @device(forceinline=False)
-def _bump_camera(
-    texels, info, width, b, p, ns, dpdu, dpdv, u, v, d, rx_o, rx_d, ry_o, ry_d, pixel
-):
+def _bump_camera(texels, info, tangents, width, b, p, ns, dpdu, dpdv, u, v, prim, b1,
+                 b2, d, rx_o, rx_d, ry_o, ry_d, pixel):  # fmt: skip
     method = int(info[b, 10])
     if method == 0 or info[b, 3] != BUMP_HEIGHT:
-        return _bump_surface(texels, info, b, ns, dpdu, dpdv, u, v)
+        return _bump_surface(texels, info, tangents, b, ns, dpdu, dpdv, u, v, prim, b1,
+                             b2)  # fmt: skip
     dpdx, dpdy, dudx, dudy, dvdx, dvdy = hit_differentials(
         p, ns, d, rx_o, rx_d, ry_o, ry_d, dpdu, dpdv
     )
     if dudx == 0.0 and dudy == 0.0 and dvdx == 0.0 and dvdy == 0.0:
-        return _bump_surface(texels, info, b, ns, dpdu, dpdv, u, v)
+        return _bump_surface(texels, info, tangents, b, ns, dpdu, dpdv, u, v, prim, b1,
+                             b2)  # fmt: skip
     off, wid, hgt, filt, su, sv, tu, tv = _bump_map(info, b, u, v)
     if method == 1:
         h0, _, _ = height_texels_uv(texels, off, wid, hgt, tu, tv, filt)

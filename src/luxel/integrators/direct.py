@@ -53,8 +53,8 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
     tag = scene.mat_tag[mat]
     params = scene.mat_params[mat]
     base = base_color(scene, mat, u, v)
-    ns = bumped_normal_at_camera_hit(scene, mat, p, ns, dpdu, dpdv, u, v, d,
-                                     rx_o, rx_d, ry_o, ry_d, pixel)  # fmt: skip
+    ns = bumped_normal_at_camera_hit(scene, mat, p, ns, dpdu, dpdv, u, v, prim, b1, b2,
+                                     d, rx_o, rx_d, ry_o, ry_d, pixel)  # fmt: skip
     s, tt = shading_frame(ns, dpdu)
     wo = to_local(neg(d), s, tt, ns)
     dim = bounce_dim(0)

@@ -37,8 +37,8 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
         scene, scene.shape_flags, o, d, t, prim, b1, b2
     )
     mat = scene.shape_material[shape]
-    ns = bumped_normal_at_camera_hit(scene, mat, p, ns, dpdu, dpdv, u, v, d,
-                                     rx_o, rx_d, ry_o, ry_d, pixel)  # fmt: skip
+    ns = bumped_normal_at_camera_hit(scene, mat, p, ns, dpdu, dpdv, u, v, prim, b1, b2,
+                                     d, rx_o, rx_d, ry_o, ry_d, pixel)  # fmt: skip
     if opts[0] != 0.0:
         return ns
     return (0.5 * (ns[0] + 1.0), 0.5 * (ns[1] + 1.0), 0.5 * (ns[2] + 1.0))

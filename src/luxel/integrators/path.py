@@ -114,7 +114,7 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
         # Bumps by the surface method at every vertex; the screen-space methods (for
         # comparing them, `direct` and `normal`) stay out of this kernel, whose cold
         # compile they made ~10 s longer.
-        ns = bumped_normal(scene, mat, ns, dpdu, dpdv, u, v)
+        ns = bumped_normal(scene, mat, ns, dpdu, dpdv, u, v, prim, b1, b2)
         s, tt = shading_frame(ns, dpdu)
         wo = to_local(neg(d), s, tt, ns)
         dim = bounce_dim(depth - 1)

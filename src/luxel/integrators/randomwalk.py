@@ -81,7 +81,7 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
         tag = scene.mat_tag[mat]
         params = scene.mat_params[mat]
         base = base_color(scene, mat, u, v)
-        ns = bumped_normal(scene, mat, ns, dpdu, dpdv, u, v)
+        ns = bumped_normal(scene, mat, ns, dpdu, dpdv, u, v, prim, b1, b2)
         s, tt = shading_frame(ns, dpdu)
         wo = to_local(neg(d), s, tt, ns)
         dim = bounce_dim(depth - 1)

@@ -26,7 +26,10 @@ Formats
         glTF 2.0 specification, section 3.7.2.1, requires). Buffers and images embedded,
         in data URIs or in files beside the ``.gltf``. Material: ``baseColorFactor`` ->
         base_color, ``baseColorTexture`` -> base_color_texture, ``emissiveFactor`` (times
-        ``KHR_materials_emissive_strength``) -> emission. One MeshData per primitive.
+        ``KHR_materials_emissive_strength``) -> emission, ``normalTexture`` ->
+        normal_texture (plain data, decoded to [-1, 1]; its ``scale`` -> normal_scale).
+        A ``TANGENT`` attribute -> tangents (xyz by the node's matrix, ``w`` negated
+        where it mirrors). One MeshData per primitive.
 
 Why own parsers
     trimesh 5.2.5 resolves the Cornell box's negative OBJ indices to the wrong vertices
@@ -36,6 +39,8 @@ Why own parsers
 Conventions
     Texture coordinates follow OpenGL: ``v = 0`` is the bottom of the image. OBJ and PLY
     already store them so; glTF stores ``v`` downwards and is converted (``v -> 1 - v``).
+    glTF tangents need no change for that: their bitangent ``w cross(n, t)`` points up
+    the image (the normal texture's +Y, glTF 2.0 section 3.9.3), which is +v here.
     Normals are normalised (zero normals stay zero). Colours are linear RGB.
 
 Errors
@@ -86,12 +91,19 @@ class MeshMaterial:
         specification multiplies them), so the texture *replaces* ``base_color``.
     emission : (3,) tuple of float
         Emitted radiance (OBJ ``Ke``, glTF ``emissiveFactor`` x strength).
+    normal_texture : (H, W, 3) float32 or None
+        Tangent-space normal map (glTF ``normalTexture``), decoded from ``0.5 n + 0.5``
+        to [-1, 1], row 0 = top, x along +u, y along +v (OpenGL convention).
+    normal_scale : float
+        glTF ``normalTexture.scale``: multiplies the map's x and y.
     """
 
     name: str
     base_color: tuple[float, float, float] = DEFAULT_BASE_COLOR
     base_color_texture: NDArray[np.float32] | None = None
     emission: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    normal_texture: NDArray[np.float32] | None = None
+    normal_scale: float = 1.0
 
 
 @dataclass(eq=False)
@@ -109,6 +121,9 @@ class MeshData:
     uvs : (V, 2) float64 or None
         Texture coordinates, OpenGL convention (v = 0 at the image bottom).
     material : MeshMaterial or None
+    tangents : (V, 4) float64 or None
+        Unit tangents (xyz) and bitangent sign (w = +1 or -1), where the file has them
+        (glTF ``TANGENT``); see :mod:`luxel.shapes.tangents` for meshes without.
     """
 
     name: str
@@ -117,6 +132,7 @@ class MeshData:
     normals: NDArray[np.float64] | None = None
     uvs: NDArray[np.float64] | None = None
     material: MeshMaterial | None = None
+    tangents: NDArray[np.float64] | None = None
 
 
 def load_mesh(path: str | PathLike[str]) -> list[MeshData]:
@@ -188,7 +204,11 @@ def _validate(m: MeshData, file: Path) -> None:
             file=file,
             element=where,
         )
-    for label, arr in (("normal", m.normals), ("texture coordinate", m.uvs)):
+    for label, arr in (
+        ("normal", m.normals),
+        ("texture coordinate", m.uvs),
+        ("tangent", m.tangents),
+    ):
         if arr is not None and not np.isfinite(arr).all():
             i = int(np.argmax(~np.isfinite(arr).all(axis=1)))
             raise LuxelError(
@@ -621,7 +641,7 @@ class _GltfReader:
     def __init__(self, path: Path, doc: dict, glb_bin: bytes | None) -> None:
         self.path, self.doc, self.glb_bin = path, doc, glb_bin
         self._buffers: dict[int, bytes] = {}
-        self._images: dict[tuple[int, tuple[float, ...]], NDArray[np.float32]] = {}
+        self._images: dict[tuple[int, tuple[float, ...], bool], NDArray[np.float32]] = {}
 
     # ---- raw data ----
 
@@ -677,8 +697,10 @@ class _GltfReader:
             out = out / float(np.iinfo(dtype).max)
         return out
 
-    def image(self, tex_index: int, factor: tuple[float, ...]) -> NDArray[np.float32]:
-        key = (tex_index, factor)
+    def image(
+        self, tex_index: int, factor: tuple[float, ...], srgb: bool = True
+    ) -> NDArray[np.float32]:
+        key = (tex_index, factor, srgb)
         if key not in self._images:
             source = self.doc["textures"][tex_index].get("source")
             if source is None:
@@ -689,9 +711,8 @@ class _GltfReader:
                 if "bufferView" in img
                 else self._uri(img["uri"])
             )
-            texels = decode_image(
-                raw, srgb=True
-            )  # base colour textures are sRGB (spec 3.9.2)
+            # Base colour textures are sRGB (spec 3.9.2), normal textures plain data.
+            texels = decode_image(raw, srgb=srgb)
             self._images[key] = (texels * np.asarray(factor, np.float32)).astype(
                 np.float32
             )
@@ -711,11 +732,18 @@ class _GltfReader:
         texture = None
         if "baseColorTexture" in pbr:
             texture = self.image(pbr["baseColorTexture"]["index"], factor)
+        normal_texture, normal_scale = None, 1.0
+        if "normalTexture" in m:
+            plain = self.image(m["normalTexture"]["index"], (1.0, 1.0, 1.0), srgb=False)
+            normal_texture = (2.0 * plain - 1.0).astype(np.float32)
+            normal_scale = float(m["normalTexture"].get("scale", 1.0))
         return MeshMaterial(
             name=m.get("name", f"material{i}"),
             base_color=(factor[0], factor[1], factor[2]),
             base_color_texture=texture,
             emission=(emission[0], emission[1], emission[2]),
+            normal_texture=normal_texture,
+            normal_scale=normal_scale,
         )
 
     # ---- scene traversal ----
@@ -763,6 +791,9 @@ class _GltfReader:
                 flat = np.arange(n, dtype=np.int64)
             indices = _gltf_triangles(flat, mode)
             normals = self.accessor(attrs["NORMAL"]) if "NORMAL" in attrs else None
+            tangents = self.accessor(attrs["TANGENT"]) if "TANGENT" in attrs else None
+            if tangents is not None and tangents.shape[1] != 4:
+                raise LuxelError(f"TANGENT of '{name}' must be VEC4")
             material = self.material(prim.get("material"))
             tex_set = 0
             mat_doc = (
@@ -780,9 +811,18 @@ class _GltfReader:
             positions = positions @ m3.T + t
             if normals is not None:
                 normals = _normalized(normals @ np.linalg.inv(m3))
-            if np.linalg.det(m3) < 0:
+            mirrored = np.linalg.det(m3) < 0
+            if tangents is not None:
+                # Tangents are directions along the surface: by the matrix itself. A
+                # mirror flips cross(n, t) against the mirrored bitangent: negate w.
+                w = np.where(tangents[:, 3] < 0.0, -1.0, 1.0) * (-1.0 if mirrored else 1.0)
+                tangents = np.concatenate([_normalized(tangents[:, :3] @ m3.T),
+                                           w[:, None]], axis=1)  # fmt: skip
+            if mirrored:
                 indices = indices[:, ::-1].copy()
-            out.append(MeshData(name, positions, indices, normals, uvs, material))
+            out.append(
+                MeshData(name, positions, indices, normals, uvs, material, tangents)
+            )
         return out
 
 

@@ -16,7 +16,8 @@ from luxel.scene.data import SceneData, empty_scene_data
 from luxel.scene.model import Scene
 from luxel.shapes.interaction import FLAG_FLIP_NORMALS, FLAG_HAS_NORMALS
 from luxel.textures import build_texture_table
-from luxel.textures.bump import build_bump_table
+from luxel.shapes.tangents import vertex_tangents
+from luxel.textures.bump import BUMP_NORMAL, build_bump_table
 
 __all__ = ["compile_scene"]
 
@@ -134,8 +135,25 @@ def compile_scene(scene: Scene) -> SceneData:
             raise LuxelError(err.problem, file=where, element=err.element) from None
         raise
 
+    # ---- Tangents, for normal maps only (16 bytes per corner) -------------------------
+    tri_tangent = np.zeros((0, 3, 4), np.float32)
+    if any(m.source == BUMP_NORMAL for m in bumps) and tri_pos:
+        parts = []
+        for shape in scene.shapes:
+            mesh = shape.mesh
+            if mesh is None:
+                continue
+            if mesh.tangents is not None:
+                parts.append(np.asarray(mesh.tangents, np.float32)[mesh.indices])
+            else:
+                parts.append(
+                    vertex_tangents(mesh.positions, mesh.indices, mesh.normals, mesh.uvs)
+                )
+        tri_tangent = np.concatenate(parts).astype(np.float32)
+
     return empty_scene_data(
         geom=geom,
+        tri_tangent=tri_tangent,
         shape_material=shape_material,
         shape_light=shape_light,
         shape_flags=shape_flags,

@@ -134,7 +134,12 @@ class SceneData(NamedTuple):
         Per bump map: offset into ``bump_texels`` (in floats), width, height, source
         (0 height, 1 derivative map), filter (0 bilinear, 1 bicubic), scale (world
         units per unit height), the uv mapping su, sv, du, dv, and the method at
-        camera hits (``luxel.textures.bump.BUMP_METHODS``).
+        camera hits (``luxel.textures.bump.BUMP_METHODS``). Source 2 is a
+        tangent-space normal map (three channels; scale multiplies its x and y).
+    tri_tangent : (T, 3, 4) or (0, 3, 4) float32
+        Per-corner MikkTSpace tangent (xyz) and bitangent sign (w) of every triangle
+        (``luxel.shapes.tangents``, or the mesh file's own); no rows unless a material
+        has a normal map.
     light_type : (L,) int32
         ``LIGHT_*`` tag of each light (see ``luxel.lights``).
     light_params : (L, LIGHT_PARAMS) float64
@@ -192,6 +197,7 @@ class SceneData(NamedTuple):
     mat_bump: np.ndarray
     bump_texels: np.ndarray
     bump_info: np.ndarray
+    tri_tangent: np.ndarray
     light_type: np.ndarray
     light_params: np.ndarray
     light_iparams: np.ndarray
@@ -261,6 +267,7 @@ def empty_scene_data(*, geom: Geometry | None = None, **fields) -> SceneData:
         mat_bump=np.full(1, -1, np.int32),
         bump_texels=np.zeros(1, np.float32),
         bump_info=np.array([[0, 1, 1, 0, 0, 0, 1, 1, 0, 0, 0]], np.float64),
+        tri_tangent=np.zeros((0, 3, 4), np.float32),
         light_type=np.zeros(0, np.int32),
         light_params=np.zeros((0, LIGHT_PARAMS)),
         light_iparams=np.zeros((0, 4), np.int32),

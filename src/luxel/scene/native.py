@@ -270,19 +270,28 @@ def _material(name: str, data: Any, base_dir: Path, source: str | None) -> Mater
     if t.has("bump"):
         path = _resolve(base_dir, t.string("bump"), t, "bump")
         source_kind = t.string("bump_source", "height")
-        if source_kind not in ("height", "derivative"):
+        if source_kind not in ("height", "derivative", "normal_map"):
             raise LuxelError(
-                f"bump_source must be height or derivative, got {source_kind!r}",
+                "bump_source must be height, derivative or normal_map, got "
+                f"{source_kind!r}",
                 file=source,
                 element=t.element,
             )
         rgb = read_image(path, srgb=False)
-        # Heights: the grey level (mean of RGB); derivative maps: R and G (luxel bake).
-        texels = rgb.mean(axis=2) if source_kind == "height" else rgb[..., :2]
+        # Heights: the grey level (mean of RGB); derivative maps: R and G (luxel bake);
+        # normal maps: 0.5 n + 0.5 in RGB, plain data (OpenGL's +y = +v).
+        if source_kind == "height":
+            texels = rgb.mean(axis=2)
+        elif source_kind == "derivative":
+            texels = rgb[..., :2]
+        else:
+            texels = 2.0 * rgb - 1.0
         try:
             bump = BumpMap(
                 texels,
-                scale=t.number("bump_scale", 0.05),
+                scale=t.number(
+                    "bump_scale", 1.0 if source_kind == "normal_map" else 0.05
+                ),
                 filter=t.string("bump_filter", "bilinear"),
                 uv_scale=t.vector("bump_uv_scale", 2, (1.0, 1.0)),
                 uv_offset=t.vector("bump_uv_offset", 2, (0.0, 0.0)),
@@ -362,7 +371,9 @@ def _shapes(
     else:
         path = _resolve(base_dir, t.string("file"), t, "file")
         for k, part in enumerate(load_mesh(path)):
-            mesh = TriangleMesh(part.positions, part.indices, part.normals, part.uvs)
+            mesh = TriangleMesh(
+                part.positions, part.indices, part.normals, part.uvs, part.tangents
+            )
             part_material = material
             if part_material is None:
                 # The file's own material, as a diffuse base colour (and texture).
@@ -375,9 +386,20 @@ def _shapes(
                         and part.material.base_color_texture is not None
                     ):
                         tex = ImageTexture(part.material.base_color_texture)
+                    bump = None
+                    if part.material is not None and (
+                        part.material.normal_texture is not None
+                    ):
+                        # glTF normalTexture: a tangent-space normal map (MikkTSpace
+                        # tangents where the file supplies none, as glTF asks).
+                        bump = BumpMap(
+                            part.material.normal_texture,
+                            scale=part.material.normal_scale,
+                        )
                     scene.materials[part_material] = MaterialEntry(
                         Diffuse(reflectance=tuple(min(1.0, max(0.0, c)) for c in color)),
                         tex,
+                        bump,
                     )
             part_common = dict(common)
             if (

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from luxel.util.transform import transform_normals, transform_points
+from luxel.util.transform import transform_normals, transform_points, transform_vectors
 
 __all__ = ["TriangleMesh", "rectangle", "cube", "disk"]
 
@@ -30,12 +30,16 @@ class TriangleMesh:
         Per-vertex shading normals.
     uvs : (V, 2) float64 or None
         Texture coordinates, v = 0 at the bottom of the image.
+    tangents : (V, 4) float64 or None
+        Tangents (xyz) and bitangent signs (w), where the mesh file supplies them;
+        otherwise normal maps use MikkTSpace's (``luxel.shapes.tangents``).
     """
 
     positions: np.ndarray
     indices: np.ndarray
     normals: np.ndarray | None = None
     uvs: np.ndarray | None = None
+    tangents: np.ndarray | None = None
 
     @property
     def triangle_count(self) -> int:
@@ -52,9 +56,19 @@ class TriangleMesh:
             None if self.normals is None else transform_normals(matrix, self.normals)
         )
         indices = self.indices
-        if np.linalg.det(matrix[:3, :3]) < 0.0:
+        mirrored = np.linalg.det(matrix[:3, :3]) < 0.0
+        if mirrored:
             indices = indices[:, ::-1].copy()
-        return TriangleMesh(positions, indices, normals, self.uvs)
+        tangents = None
+        if self.tangents is not None:
+            # Directions along the surface move by the matrix; a mirror reverses
+            # cross(n, t) against the bitangent, so the sign flips with it.
+            t = transform_vectors(matrix, self.tangents[:, :3])
+            length = np.linalg.norm(t, axis=1, keepdims=True)
+            t = t / np.where(length > 0.0, length, 1.0)
+            w = self.tangents[:, 3:4] * (-1.0 if mirrored else 1.0)
+            tangents = np.concatenate([t, w], axis=1)
+        return TriangleMesh(positions, indices, normals, self.uvs, tangents)
 
     def triangles(self) -> np.ndarray:
         """Per-triangle vertex positions, ``(F, 3, 3)`` float64."""

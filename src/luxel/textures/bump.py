@@ -25,7 +25,15 @@ Height sources (all resolved to ``beta_s, beta_t`` for the formula above)
       precomputed by :func:`bake_derivative_map` (central differences, two channels),
       looked up bilinearly and scaled to uv space by the texture size (``dh/du = W
       dh/di``, ``dh/dv = H dh/dj``), then the chain rule
-      ``dh/dx = dh/du du/dx + dh/dv dv/dx`` (:func:`chain_rule`).
+      ``dh/dx = dh/du du/dx + dh/dv dv/dx`` (:func:`chain_rule`);
+    * a *tangent-space normal map* (the baseline the others are compared with): a
+      normal ``(x, y, z)`` in the frame of a MikkTSpace tangent ``t``, bitangent
+      ``b = sign cross(n, t)`` and normal ``n`` (:mod:`luxel.shapes.tangents`), looked
+      up bilinearly and turned into a surface gradient by Mikkelsen's "Surface Gradient
+      Based Bump Mapping Framework" (JCGT 9(3), 2020), listing 2 and section 3.2:
+      ``dh/ds = -x / z``, ``dh/dt = -y / z`` and ``grad = dh/ds t + dh/dt b``
+      (:func:`normal_map_gradient`), so ``n' = normalize(n - grad)`` is the usual
+      ``normalize(x t + y b + z n)`` of the TBN frame.
 
 Conventions
     Texture coordinates as :mod:`luxel.textures.image`: ``u`` left to right, ``v``
@@ -68,6 +76,9 @@ __all__ = [
     "bake_normal_map",
     "HEIGHT_BILINEAR",
     "HEIGHT_BICUBIC",
+    "BUMP_NORMAL",
+    "normal_texels_uv",
+    "normal_map_gradient",
 ]
 
 #: Reconstruction of a height texture for :func:`height_uv`.
@@ -76,6 +87,7 @@ HEIGHT_BICUBIC = 1
 #: What a bump map holds (``SceneData.bump_info`` column 3).
 BUMP_HEIGHT = 0
 BUMP_DERIVATIVE = 1
+BUMP_NORMAL = 2
 #: How a height map's derivatives are taken at camera hits (``bump_info`` column 10):
 #: along the surface's parameters (exact derivatives of the reconstruction, every hit),
 #: or in screen space from the ray differentials, by extra texture samples one pixel
@@ -213,6 +225,46 @@ def derivative_texels_uv(texels, offset, wid, hgt, u, v):
 
 
 @device
+def normal_texels_uv(texels, offset, wid, hgt, u, v):
+    """A tangent-space normal map stored flat (three channels), looked up bilinearly:
+    ``(x, y, z)`` as stored (in [-1, 1], not renormalised)."""
+    i, j, fx, fy = _cell(u, v, wid, hgt)
+    x = 0.0
+    y = 0.0
+    z = 0.0
+    for b in range(2):
+        for a in range(2):
+            w = (fx if a else 1.0 - fx) * (fy if b else 1.0 - fy)
+            x += w * _texel(texels, offset, wid, hgt, 3, i + a, j + b, 0)
+            y += w * _texel(texels, offset, wid, hgt, 3, i + a, j + b, 1)
+            z += w * _texel(texels, offset, wid, hgt, 3, i + a, j + b, 2)
+    return x, y, z
+
+
+# Mikkelsen 2020, listing 2: z is kept at least 1/128 of the largest of |x|, |y|, so a
+# normal at or below the horizon of the tangent frame gives a large, finite gradient.
+_MIN_Z = 1.0 / 128.0
+
+
+@device
+def normal_map_gradient(n, t, sign, x, y, z):
+    """The surface gradient of a tangent-space normal ``(x, y, z)`` (module docstring).
+
+    ``n`` is the unit normal, ``t`` the (interpolated) tangent, ``sign`` the bitangent
+    sign; ``b = sign cross(n, t)``. ``perturb_normal(n, grad)`` then gives the mapped
+    normal ``normalize(x t + y b + z n)`` (exactly, when ``t`` is perpendicular to
+    ``n``).
+    """
+    b = cross(n, t)
+    zc = max(abs(z), _MIN_Z * max(abs(x), abs(y)))
+    if zc == 0.0:
+        return (0.0, 0.0, 0.0)
+    ds = -x / zc
+    dt = -y / zc * sign
+    return (ds * t[0] + dt * b[0], ds * t[1] + dt * b[1], ds * t[2] + dt * b[2])
+
+
+@device
 def height_uv(heights, u, v, mode):
     """Reconstructed height and its exact uv derivatives: ``(h, dh/du, dh/dv)``.
 
@@ -340,14 +392,17 @@ def bake_normal_map(
 
 @dataclass(frozen=True)
 class BumpMap:
-    """A material's bump: a height map or a derivative map, and its scale.
+    """A material's bump: a height map, a derivative map or a normal map, and its scale.
 
     Attributes
     ----------
-    texels : (H, W) float32 heights, or (H, W, 2) float32 texel-space derivatives
-        (:func:`bake_derivative_map`), row 0 at the top.
+    texels : (H, W) float32 heights, (H, W, 2) float32 texel-space derivatives
+        (:func:`bake_derivative_map`), or (H, W, 3) float32 tangent-space normals in
+        [-1, 1] (x along +u, y along +v, z out: OpenGL's and glTF's convention); row 0
+        at the top.
     scale : float
-        World units of displacement per unit height.
+        World units of displacement per unit height; for a normal map the factor on
+        its x and y (glTF's ``normalTexture.scale``; 1 leaves it as baked).
     filter : "bilinear" or "bicubic"
         Height maps only: the reconstruction whose exact derivatives are used.
     uv_scale, uv_offset : (float, float)
@@ -366,9 +421,12 @@ class BumpMap:
 
     def __post_init__(self) -> None:
         t = np.ascontiguousarray(self.texels, np.float32)
-        if not (t.ndim == 2 or (t.ndim == 3 and t.shape[2] == 2)) or min(t.shape[:2]) < 1:
+        if not (t.ndim == 2 or (t.ndim == 3 and t.shape[2] in (2, 3))) or min(
+            t.shape[:2]
+        ) < 1:
             raise LuxelError(
-                f"a bump map is (H, W) heights or (H, W, 2) derivatives, got {t.shape}"
+                "a bump map is (H, W) heights, (H, W, 2) derivatives or (H, W, 3) "
+                f"normals, got {t.shape}"
             )
         if not np.isfinite(t).all():
             raise LuxelError("bump map has NaN or infinite texels")
@@ -382,12 +440,17 @@ class BumpMap:
             known = ", ".join(BUMP_METHODS)
             raise LuxelError(f"bump method must be one of {known}, got {self.method!r}")
         if self.method != "surface" and t.ndim == 3:
-            raise LuxelError("a derivative map takes no screen-space bump method")
+            kind = "derivative" if t.shape[2] == 2 else "normal"
+            raise LuxelError(f"a {kind} map takes no screen-space bump method")
+        if self.filter != "bilinear" and t.ndim == 3:
+            raise LuxelError("only height maps have a bicubic filter")
         object.__setattr__(self, "texels", t)
 
     @property
     def source(self) -> int:
-        return BUMP_HEIGHT if self.texels.ndim == 2 else BUMP_DERIVATIVE
+        if self.texels.ndim == 2:
+            return BUMP_HEIGHT
+        return BUMP_DERIVATIVE if self.texels.shape[2] == 2 else BUMP_NORMAL
 
 
 def build_bump_table(maps: list[BumpMap]) -> tuple[np.ndarray, np.ndarray]:
