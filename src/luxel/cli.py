@@ -273,9 +273,11 @@ def _build_parser() -> argparse.ArgumentParser:
     i.add_argument(
         "scene", nargs="?", default=None, help="scene file (.toml, .pbrt or .xml)"
     )
+    from luxel.raster import command as raster_command
     from luxel.textures import bake
 
     bake.add_parser(sub)._sub = "bake"  # type: ignore[attr-defined]
+    raster_command.add_parser(sub)._sub = "raster"  # type: ignore[attr-defined]
     w = sub.add_parser(
         "view",
         help="open SCENE in the interactive viewer (or run it headless from a script)",
@@ -806,6 +808,10 @@ def main(argv: list[str] | None = None) -> int:
             return bake.run(args)
         if args.command == "view":
             return _view(args)
+        if args.command == "raster":
+            from luxel.raster import command as raster_command
+
+            return raster_command.run(args)
 
         return _info(args)
     except LuxelError as err:
