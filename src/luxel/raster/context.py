@@ -33,6 +33,11 @@ class GLInfo:
         The ``#version`` the shaders use.
     derivative_control : bool
         ``dFdxFine``/``dFdxCoarse`` exist (GL 4.5 or ``ARB_derivative_control``).
+    coarse_is_fine : bool
+        The driver's ``dFdxCoarse`` differs per pixel row like ``dFdxFine`` (measured
+        by :func:`_probe_coarse`; Mesa 22's llvmpipe does this). The shaders then build
+        coarse derivatives from fine ones, so ``quad_coarse`` still means one
+        difference per 2x2 quad (its top row and left column).
     renderer, version_string : str
         ``GL_RENDERER`` and ``GL_VERSION``.
     notes : tuple of str
@@ -42,6 +47,7 @@ class GLInfo:
     version: int
     glsl: int
     derivative_control: bool
+    coarse_is_fine: bool
     renderer: str
     version_string: str
     notes: tuple[str, ...] = ()
@@ -76,18 +82,53 @@ def create_context() -> tuple[Any, GLInfo]:
         if got < 450:
             notes.append(f"OpenGL 4.5 core is not offered here; using {got // 100}."
                          f"{got % 100 // 10}")  # fmt: skip
-        if not control:
+        glsl = min(got, 450)
+        coarse_is_fine = False
+        if control:
+            coarse_is_fine = _probe_coarse(ctx, glsl)
+            if coarse_is_fine:
+                notes.append("the driver's dFdxCoarse is per pixel row (as dFdxFine): "
+                             "quad_coarse is built from fine derivatives")  # fmt: skip
+        else:
             notes.append("no derivative control: quad_fine and quad_coarse both use "
                          "dFdx/dFdy")  # fmt: skip
         return ctx, GLInfo(
             version=got,
-            glsl=min(got, 450),
+            glsl=glsl,
             derivative_control=control,
+            coarse_is_fine=coarse_is_fine,
             renderer=str(info.get("GL_RENDERER", "?")),
             version_string=str(info.get("GL_VERSION", "?")),
             notes=tuple(notes),
         )
     raise LuxelError(f"no OpenGL context through EGL ({type(last).__name__}: {last})")
+
+
+def _probe_coarse(ctx: Any, glsl: int) -> bool:
+    """Whether ``dFdxCoarse(x y)`` differs between the two rows of a 2x2 quad."""
+    import numpy as np
+
+    ext = "" if glsl >= 450 else "#extension GL_ARB_derivative_control : require\n"
+    head = f"#version {glsl} core\n{ext}"
+    prog = ctx.program(
+        vertex_shader=head + "in vec2 p; void main() { gl_Position = vec4(p, 0, 1); }",
+        fragment_shader=head + "out vec4 f; void main() { float v = gl_FragCoord.x * "
+        "gl_FragCoord.y; f = vec4(dFdxCoarse(v), 0, 0, 1); }",
+    )
+    vbo = ctx.buffer(np.array([-1, -1, 3, -1, -1, 3], "f4").tobytes())
+    vao = ctx.vertex_array(prog, [(vbo, "2f", "p")])
+    tex = ctx.texture((2, 2), 4, dtype="f4")
+    fbo = ctx.framebuffer([tex])
+    try:
+        fbo.use()
+        ctx.viewport = (0, 0, 2, 2)
+        vao.render()
+        ddx = np.frombuffer(fbo.read(components=4, dtype="f4"), "f4").reshape(2, 2, 4)
+    finally:
+        for obj in (fbo, tex, vao, vbo, prog):
+            obj.release()
+    # d(x y)/dx = y: one value per quad for coarse derivatives, one per row for fine.
+    return bool(ddx[0, 0, 0] != ddx[1, 0, 0])
 
 
 def unavailable_reason() -> str | None:

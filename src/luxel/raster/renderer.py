@@ -92,6 +92,7 @@ class _Uploaded:
                     fragment_shader=fragment_source(
                         gl.glsl, tangents=tangents,
                         derivative_control=gl.derivative_control,
+                        emulate_coarse=gl.coarse_is_fine,
                     ),
                 )  # fmt: skip
             except moderngl.Error as err:
@@ -231,7 +232,7 @@ def render_raster(
             ctx.finish()
             times.append(time.perf_counter() - start)
         raw = np.frombuffer(fbo.read(components=4, dtype="f4"), np.float32)
-        rgba = raw.reshape(h, w, 4)[::-1]
+        rgba = raw.reshape(h, w, 4)  # drawn upside down: row 0 is the top
     finally:
         if up is not None:
             up.release()

@@ -22,8 +22,9 @@ Camera
     The scene's perspective camera (pinhole; a thin lens is drawn as its pinhole):
     view space is ``x = right``, ``y = up``, ``z = -forward`` (OpenGL's), and the
     projection maps the image plane's half extents ``tan_x``, ``tan_y`` to NDC +-1, so
-    pixel centres fall where the path tracer's do. GL's framebuffer rows run bottom-up;
-    the renderer reads them back flipped, row 0 at the top, as luxel's images.
+    pixel centres fall where the path tracer's do. It also flips y: GL's framebuffer
+    row 0 is then the image's top row (read back as it is), and window y, hence
+    ``dFdy`` and the 2x2 quads, run down the image as luxel's film coordinates do.
 
 Approximations (listed in ``notes`` of :func:`prepare`)
     * Area lights become ``AREA_SAMPLES`` point samples over the emitter, each of
@@ -154,7 +155,7 @@ def view_projection(scene: Scene, near: float, far: float) -> NDArray[np.float32
     view[:3, 3] = -view[:3, :3] @ np.asarray(cam.eye)
     proj = np.zeros((4, 4))
     proj[0, 0] = 1.0 / tan_x
-    proj[1, 1] = 1.0 / tan_y
+    proj[1, 1] = -1.0 / tan_y  # upside down: GL row 0 is the image's top row
     proj[2, 2] = -(far + near) / (far - near)
     proj[2, 3] = -2.0 * far * near / (far - near)
     proj[3, 2] = -1.0

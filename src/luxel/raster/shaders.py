@@ -21,6 +21,10 @@ method             ``beta_s, beta_t`` (the height's screen-space derivatives)
 
 All methods end in Mikkelsen's surface gradient with ``sigma_s = dFdx(p)``, ``sigma_t
 = dFdy(p)`` (the normal map with ``t`` and ``b``) and ``n' = normalize(n - grad)``.
+The image is drawn upside down (GL row 0 is the image's top row), so window y runs
+down the image as the path tracer's ray differentials do: one-sided differences
+(``samples``) look at the same neighbours, and a 2x2 quad's first pixel, whose row
+and column coarse derivatives use on common hardware, is its top-left one.
 Textures are read with ``texelFetch`` and filtered in the shader (bilinear or the
 uniform cubic B-spline, repeat wrapping), so every method reconstructs exactly the
 surface the path tracer does; the texel rows are uploaded bottom row first, so texel
@@ -240,6 +244,8 @@ vec3 bumped_normal(vec3 n) {
         return n;
 #endif
     }
+    // The projection draws the image upside down (luxel.raster.scene), so GL's window
+    // y runs down the image and dFdy is the path tracer's "one pixel down".
     vec3 dpdx = DFDX(v_pos);
     vec3 dpdy = DFDY(v_pos);
     vec2 duvdx = DFDX(tuv);
@@ -265,8 +271,20 @@ vec3 bumped_normal(vec3 n) {
             bs = DFDX_FINE(h0);
             bt = DFDY_FINE(h0);
         } else {
+#ifdef EMULATE_COARSE
+            // The quad's top row and left column from fine derivatives: a pixel in
+            // the lower row subtracts the change of ddx down its column (and the
+            // right column likewise for ddy). Every pixel of the quad runs both.
+            float fx = dFdxFine(h0);
+            float fy = dFdyFine(h0);
+            float lower = float(int(gl_FragCoord.y) & 1);
+            float right = float(int(gl_FragCoord.x) & 1);
+            bs = fx - lower * dFdyFine(fx);
+            bt = fy - right * dFdxFine(fy);
+#else
             bs = DFDX_COARSE(h0);
             bt = DFDY_COARSE(h0);
+#endif
         }
     }
     vec3 grad = surface_gradient(n, dpdx, dpdy, bump_scale * bs, bump_scale * bt);
@@ -353,10 +371,18 @@ def vertex_source(glsl_version: int, *, tangents: bool) -> str:
 
 
 def fragment_source(
-    glsl_version: int, *, tangents: bool, derivative_control: bool
+    glsl_version: int,
+    *,
+    tangents: bool,
+    derivative_control: bool,
+    emulate_coarse: bool = False,
 ) -> str:
-    """The fragment shader; ``derivative_control`` selects dFdxFine/dFdxCoarse."""
+    """The fragment shader; ``derivative_control`` selects dFdxFine/dFdxCoarse, and
+    ``emulate_coarse`` builds coarse derivatives from fine ones (drivers whose coarse
+    derivatives are per row, :class:`luxel.raster.context.GLInfo`)."""
     macros = ["#define DFDX dFdxFine", "#define DFDY dFdyFine"]
+    if derivative_control and emulate_coarse:
+        macros.append("#define EMULATE_COARSE 1")
     if derivative_control:
         macros += [
             "#define DFDX_FINE dFdxFine",

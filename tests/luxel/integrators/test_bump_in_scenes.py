@@ -4,7 +4,8 @@ A height ramp ``h = u`` on luxel's rectangle (the square [-1, 1]^2 at z = 0, ``d
 (2, 0, 0)``, ``dp/dv = (0, 2, 0)``) with bump scale ``k`` displaces the plane to
 ``z = k u``, whose normal is ``normalize(-k / 2, 0, 1)`` everywhere: the bumped shading
 normal must be exactly that, for a height map (bilinear and bicubic reconstruct a ramp
-exactly away from its wrap-around) and for its baked derivative map, and a directional
+exactly away from its wrap-around), for its baked derivative map and for its baked
+tangent-space normal map (MikkTSpace tangents of the rectangle: +x), and a directional
 light must shade the plane with the cosine to that normal.
 """
 
@@ -18,7 +19,7 @@ import pytest
 import luxel
 from luxel.errors import LuxelError
 from luxel.io.images import write_image
-from luxel.textures.bump import bake_derivative_map
+from luxel.textures.bump import bake_derivative_map, bake_normal_map
 
 K = 0.3
 W = 64
@@ -33,7 +34,10 @@ def _ramp(tmp_path):
     # columns are not the ramp's derivative, and the camera below never looks there.
     dpath = tmp_path / "ramp-d.exr"
     write_image(dpath, np.concatenate([deriv, np.zeros((8, W, 1), np.float32)], axis=2))
-    return path, dpath
+    # One repeat spans the rectangle's 2 x 2 world units; stored as 0.5 n + 0.5 (float).
+    npath = tmp_path / "ramp-n.exr"
+    write_image(npath, 0.5 * bake_normal_map(heights, K, size=(2.0, 2.0)) + 0.5)
+    return path, dpath, npath
 
 
 def _scene(bump: dict, lights=(), res=(8, 8)) -> luxel.Scene:
@@ -63,6 +67,7 @@ EXPECTED = np.array([-K / 2, 0.0, 1.0]) / math.hypot(K / 2, 1.0)
         {"bump_filter": "bilinear"},
         {"bump_filter": "bicubic"},
         {"bump_source": "derivative"},
+        {"bump_source": "normal_map"},
         # Screen-space methods: heights one pixel away, through the ray differentials.
         {"bump_method": "samples"},
         {"bump_method": "quad_fine"},
@@ -70,9 +75,12 @@ EXPECTED = np.array([-K / 2, 0.0, 1.0]) / math.hypot(K / 2, 1.0)
     ],
 )
 def test_bumped_normal_is_the_displaced_planes(tmp_path, bump):
-    height, deriv = _ramp(tmp_path)
-    file = deriv if bump.get("bump_source") == "derivative" else height
-    scene = _scene({"bump": str(file), "bump_scale": K, **bump})
+    height, deriv, normal = _ramp(tmp_path)
+    source = bump.get("bump_source", "height")
+    file = {"height": height, "derivative": deriv, "normal_map": normal}[source]
+    # A normal map has its scale baked in: its bump_scale (default 1) leaves it so.
+    scale = {} if source == "normal_map" else {"bump_scale": K}
+    scene = _scene({"bump": str(file), **scale, **bump})
     image = luxel.render(scene, spp=1, integrator="normal", options={"raw": True})
     np.testing.assert_allclose(image.pixels.reshape(-1, 3), np.tile(EXPECTED, (64, 1)),
                                atol=2e-5)  # fmt: skip
@@ -85,7 +93,7 @@ def test_no_bump_leaves_the_normal(tmp_path):
 
 @pytest.mark.parametrize("integrator", ["direct", "path"])
 def test_directional_light_sees_the_bumped_cosine(tmp_path, integrator):
-    height, _ = _ramp(tmp_path)
+    height, _, _ = _ramp(tmp_path)
     light_dir = np.array([0.6, 0.0, -0.8])  # travels down and to +x
     lights = [{"type": "directional", "direction": light_dir.tolist(), "irradiance": 2.0}]
     depth = {"max_depth": 2} if integrator == "path" else {}
@@ -100,7 +108,7 @@ def test_directional_light_sees_the_bumped_cosine(tmp_path, integrator):
 
 
 def test_bad_bump_settings_name_the_material(tmp_path):
-    height, _ = _ramp(tmp_path)
+    height, _, _ = _ramp(tmp_path)
     with pytest.raises(LuxelError, match="bump_source"):
         _scene({"bump": str(height), "bump_source": "normal"})
     with pytest.raises(LuxelError, match="bicubic"):
