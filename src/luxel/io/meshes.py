@@ -815,7 +815,9 @@ class _GltfReader:
             if tangents is not None:
                 # Tangents are directions along the surface: by the matrix itself. A
                 # mirror flips cross(n, t) against the mirrored bitangent: negate w.
-                w = np.where(tangents[:, 3] < 0.0, -1.0, 1.0) * (-1.0 if mirrored else 1.0)
+                w = np.where(tangents[:, 3] < 0.0, -1.0, 1.0) * (
+                    -1.0 if mirrored else 1.0
+                )
                 tangents = np.concatenate([_normalized(tangents[:, :3] @ m3.T),
                                            w[:, None]], axis=1)  # fmt: skip
             if mirrored:

@@ -52,26 +52,61 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "(area lights as point samples, no shadows), and every bump method in GLSL. "
         "See docs/derivative-maps.md.",
     )
-    r.add_argument("scene", nargs="?", default=None, help="scene file (default: the "
-                   "bundled Cornell box)")  # fmt: skip
-    r.add_argument("-o", "--output", default="raster.png", metavar="FILE",
-                   help="image to write: .png (sRGB 8-bit) or .exr (linear float); "
-                   "default raster.png")  # fmt: skip
-    r.add_argument("--resolution", type=_resolution, default=None, metavar="WxH",
-                   help="image size (default: the scene's)")  # fmt: skip
-    r.add_argument("--show", choices=list(OUTPUTS), default="shaded",
-                   help="shaded radiance (default), the shading normal ('normal': raw "
-                   "[-1, 1] in EXR, 0.5 (n + 1) in PNG) or the base colour ('albedo')")  # fmt: skip
-    r.add_argument("--bump-method", choices=list(BUMP_METHODS), default=None,
-                   help="use this method for every height map instead of the "
-                   "material's own bump_method")  # fmt: skip
-    r.add_argument("--frames", type=_positive, default=1, metavar="N",
-                   help="draw N frames and report the median time of frames 2..N "
-                   "(default 1)")  # fmt: skip
-    r.add_argument("--exposure", type=float, default=None, metavar="STOPS",
-                   help="PNG exposure in stops (default: the scene's)")  # fmt: skip
-    r.add_argument("--stats", metavar="FILE.json", default=None,
-                   help="also write the timings, GL version and memory as JSON")  # fmt: skip
+    r.add_argument(
+        "scene",
+        nargs="?",
+        default=None,
+        help="scene file (default: the bundled Cornell box)",
+    )
+    r.add_argument(
+        "-o",
+        "--output",
+        default="raster.png",
+        metavar="FILE",
+        help="image to write: .png (sRGB 8-bit) or .exr (linear float); "
+        "default raster.png",
+    )
+    r.add_argument(
+        "--resolution",
+        type=_resolution,
+        default=None,
+        metavar="WxH",
+        help="image size (default: the scene's)",
+    )
+    r.add_argument(
+        "--show",
+        choices=list(OUTPUTS),
+        default="shaded",
+        help="shaded radiance (default), the shading normal ('normal': raw "
+        "[-1, 1] in EXR, 0.5 (n + 1) in PNG) or the base colour ('albedo')",
+    )
+    r.add_argument(
+        "--bump-method",
+        choices=list(BUMP_METHODS),
+        default=None,
+        help="use this method for every height map instead of the "
+        "material's own bump_method",
+    )
+    r.add_argument(
+        "--frames",
+        type=_positive,
+        default=1,
+        metavar="N",
+        help="draw N frames and report the median time of frames 2..N (default 1)",
+    )
+    r.add_argument(
+        "--exposure",
+        type=float,
+        default=None,
+        metavar="STOPS",
+        help="PNG exposure in stops (default: the scene's)",
+    )
+    r.add_argument(
+        "--stats",
+        metavar="FILE.json",
+        default=None,
+        help="also write the timings, GL version and memory as JSON",
+    )
     return r
 
 
@@ -84,8 +119,13 @@ def run(args: argparse.Namespace) -> int:
     from luxel.raster.renderer import render_raster
 
     scene = luxel.load(args.scene) if args.scene else luxel.load()
-    result = render_raster(scene, output=args.show, resolution=args.resolution,
-                           method=args.bump_method, frames=args.frames)  # fmt: skip
+    result = render_raster(
+        scene,
+        output=args.show,
+        resolution=args.resolution,
+        method=args.bump_method,
+        frames=args.frames,
+    )
     out = Path(args.output)
     pixels = result.pixels
     exposure = scene.settings.exposure if args.exposure is None else args.exposure
@@ -100,15 +140,20 @@ def run(args: argparse.Namespace) -> int:
     lines = [
         f"OpenGL {gl.version_string} ({gl.renderer})",
         f"{w}x{h}, {args.show}: first frame {result.first_frame_s * 1e3:.1f} ms"
-        + (f", {result.ms_per_frame:.2f} ms per frame (median of {len(result.frame_ms)})"
-           if result.frame_ms else ""),  # fmt: skip
+        + (
+            f", {result.ms_per_frame:.2f} ms per frame (median of {len(result.frame_ms)})"
+            if result.frame_ms
+            else ""
+        ),
         f"vertices: {mem['vertex_count']} ({mem['vertices_with_tangents']} with tangents "
         f"at 48 B, {mem['vertices_without_tangents']} without at 32 B) = "
         f"{mem['vertex_bytes']} B; indices {mem['index_bytes']} B",
     ]
     if mem["texture_bytes"]:
-        lines.append("textures: " + ", ".join(f"{k} {v} B" for k, v in
-                                               mem["texture_bytes"].items()))  # fmt: skip
+        lines.append(
+            "textures: "
+            + ", ".join(f"{k} {v} B" for k, v in mem["texture_bytes"].items())
+        )
     lines += [f"note: {n}" for n in result.notes]
     lines.append(f"-> {out}")
     sys.stdout.write("\n".join(lines) + "\n")

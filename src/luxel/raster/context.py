@@ -80,18 +80,23 @@ def create_context() -> tuple[Any, GLInfo]:
         control = got >= 450 or "GL_ARB_derivative_control" in extensions
         notes = []
         if got < 450:
-            notes.append(f"OpenGL 4.5 core is not offered here; using {got // 100}."
-                         f"{got % 100 // 10}")  # fmt: skip
+            notes.append(
+                f"OpenGL 4.5 core is not offered here; using {got // 100}."
+                f"{got % 100 // 10}"
+            )
         glsl = min(got, 450)
         coarse_is_fine = False
         if control:
             coarse_is_fine = _probe_coarse(ctx, glsl)
             if coarse_is_fine:
-                notes.append("the driver's dFdxCoarse is per pixel row (as dFdxFine): "
-                             "quad_coarse is built from fine derivatives")  # fmt: skip
+                notes.append(
+                    "the driver's dFdxCoarse is per pixel row (as dFdxFine): "
+                    "quad_coarse is built from fine derivatives"
+                )
         else:
-            notes.append("no derivative control: quad_fine and quad_coarse both use "
-                         "dFdx/dFdy")  # fmt: skip
+            notes.append(
+                "no derivative control: quad_fine and quad_coarse both use dFdx/dFdy"
+            )
         return ctx, GLInfo(
             version=got,
             glsl=glsl,

@@ -90,11 +90,12 @@ class _Uploaded:
                 prog = ctx.program(
                     vertex_shader=vertex_source(gl.glsl, tangents=tangents),
                     fragment_shader=fragment_source(
-                        gl.glsl, tangents=tangents,
+                        gl.glsl,
+                        tangents=tangents,
                         derivative_control=gl.derivative_control,
                         emulate_coarse=gl.coarse_is_fine,
                     ),
-                )  # fmt: skip
+                )
             except moderngl.Error as err:
                 raise LuxelError(f"raster shaders failed to compile: {err}") from None
             self.programs[tangents] = prog
@@ -106,16 +107,18 @@ class _Uploaded:
             vbo = ctx.buffer(d.vertices.tobytes())
             ibo = ctx.buffer(d.indices.tobytes())
             fmt = "3f 3f 2f 4f" if d.tangents else "3f 3f 2f"
-            names = ["in_pos", "in_normal", "in_uv"] + (["in_tangent"] if d.tangents
-                                                         else [])  # fmt: skip
+            names = ["in_pos", "in_normal", "in_uv"] + (
+                ["in_tangent"] if d.tangents else []
+            )
             # Attributes the compiler dropped (an unbumped draw's tangent) are skipped.
             layout = " ".join(
                 part if name in prog else f"{4 * int(part[0])}x"
                 for part, name in zip(fmt.split(), names, strict=True)
             )
             used = [name for name in names if name in prog]
-            vao = ctx.vertex_array(prog, [(vbo, layout, *used)], index_buffer=ibo,
-                                   index_element_size=4)  # fmt: skip
+            vao = ctx.vertex_array(
+                prog, [(vbo, layout, *used)], index_buffer=ibo, index_element_size=4
+            )
             self.objects += [vao, vbo, ibo]
             base = self._texture(textures, d.texture)
             bump = self._texture(textures, None if d.bump is None else d.bump.texels)
@@ -156,8 +159,11 @@ def _draw_frame(ctx: Any, up: _Uploaded, prepared: PreparedScene, mode: int) -> 
         _set(prog, "output_mode", mode)
         _set(prog, "n_lights", lights.count)
         _set(prog, "ambient", lights.ambient)
-        for name, arr in (("light_pos", lights.pos), ("light_dir", lights.dir),
-                          ("light_color", lights.color)):  # fmt: skip
+        for name, arr in (
+            ("light_pos", lights.pos),
+            ("light_dir", lights.dir),
+            ("light_color", lights.color),
+        ):
             if name in prog:
                 prog[name].write(arr.tobytes())
         _set(prog, "base_tex", 0)

@@ -55,10 +55,6 @@ from luxel.lights import (
     SpotLight,
 )
 from luxel.materials import BlinnPhong, Conductor, Dielectric, Diffuse, Mirror
-from luxel.scene.model import MaterialEntry, Scene, Shape
-from luxel.shapes.tangents import split_vertices, vertex_tangents
-from luxel.textures.bump import BUMP_DERIVATIVE, BUMP_NORMAL, BumpMap
-
 from luxel.raster.shaders import (
     LIGHT_AREA,
     LIGHT_AREA_TWOSIDED,
@@ -68,6 +64,9 @@ from luxel.raster.shaders import (
     MAX_LIGHTS,
     METHODS,
 )
+from luxel.scene.model import MaterialEntry, Scene, Shape
+from luxel.shapes.tangents import split_vertices, vertex_tangents
+from luxel.textures.bump import BUMP_DERIVATIVE, BUMP_NORMAL, BumpMap
 
 __all__ = ["Draw", "Lights", "Memory", "PreparedScene", "prepare", "view_projection"]
 
@@ -296,9 +295,12 @@ def _shape_draw(shape: Shape, entry: MaterialEntry, method: str | None) -> Draw:
         tex = entry.texture
         texture = tex.texels
         h, w = texture.shape[:2]
-        uniforms.update(has_texture=1, base_size=(int(w), int(h)),
-                        base_map=(*tex.uv_scale, *tex.uv_offset),
-                        base_nearest=1 if tex.filter == "nearest" else 0)  # fmt: skip
+        uniforms.update(
+            has_texture=1,
+            base_size=(int(w), int(h)),
+            base_map=(*tex.uv_scale, *tex.uv_offset),
+            base_nearest=1 if tex.filter == "nearest" else 0,
+        )
     else:
         uniforms["has_texture"] = 0
     return Draw(
@@ -331,7 +333,10 @@ def _area_samples(shape: Shape, draw: Draw) -> list[tuple[np.ndarray, np.ndarray
         u2 = (k * 0.7548776662466927 + 0.25) % 1.0
         t = min(int(np.searchsorted(cdf, u0)), len(areas) - 1)
         s = math.sqrt(u1)
-        b0, b1 = 1.0 - s, u2 * s  # uniform on the triangle (pbrt-v4 SampleUniformTriangle)
+        b0, b1 = (
+            1.0 - s,
+            u2 * s,
+        )  # uniform on the triangle (pbrt-v4 SampleUniformTriangle)
         a, b, c = tris[t]
         point = b0 * a + b1 * b + (1.0 - b0 - b1) * c
         normal = cross[t] / max(np.linalg.norm(cross[t]), 1e-300)
@@ -351,9 +356,16 @@ def _lights(scene: Scene, draws: list[Draw], notes: list[str]) -> Lights:
             rows.append((light.position, LIGHT_POINT, (0, 0, 0), 0.0, i, 0.0))
         elif isinstance(light, SpotLight):
             i = np.asarray(light.intensity) * light.scale
-            rows.append((light.position, LIGHT_SPOT, light.direction,
-                         math.cos(math.radians(light.cone_angle)), i,
-                         math.cos(math.radians(light.falloff_start))))  # fmt: skip
+            rows.append(
+                (
+                    light.position,
+                    LIGHT_SPOT,
+                    light.direction,
+                    math.cos(math.radians(light.cone_angle)),
+                    i,
+                    math.cos(math.radians(light.falloff_start)),
+                )
+            )
         elif isinstance(light, DirectionalLight):
             e = np.asarray(light.irradiance) * light.scale
             rows.append(((0, 0, 0), LIGHT_DIRECTIONAL, light.direction, 0.0, e, 0.0))
@@ -374,7 +386,9 @@ def _lights(scene: Scene, draws: list[Draw], notes: list[str]) -> Lights:
         for point, normal, share in _area_samples(shape, draw):
             rows.append((point, kind, normal, 0.0, L * share, 0.0))
     if any(s.is_emitter for s in scene.shapes):
-        notes.append(f"area lights drawn as {AREA_SAMPLES} point samples each, no shadows")
+        notes.append(
+            f"area lights drawn as {AREA_SAMPLES} point samples each, no shadows"
+        )
     if len(rows) > MAX_LIGHTS:
         notes.append(f"{len(rows)} lights; only the first {MAX_LIGHTS} are drawn")
         rows = rows[:MAX_LIGHTS]
@@ -382,16 +396,23 @@ def _lights(scene: Scene, draws: list[Draw], notes: list[str]) -> Lights:
         pos[k] = (*p, kind)
         dirs[k] = (*d, dw)
         color[k] = (*c, cw)
-    return Lights(len(rows), pos, dirs, color, (float(ambient[0]), float(ambient[1]),
-                                               float(ambient[2])))  # fmt: skip
+    return Lights(
+        len(rows),
+        pos,
+        dirs,
+        color,
+        (float(ambient[0]), float(ambient[1]), float(ambient[2])),
+    )
 
 
 def _texture_bytes(draws: list[Draw]) -> dict[str, int]:
     out: dict[str, int] = {}
     seen: set[int] = set()
     for d in draws:
-        for label, arr in (("base", d.texture), ("bump", None if d.bump is None
-                                                           else d.bump.texels)):  # fmt: skip
+        for label, arr in (
+            ("base", d.texture),
+            ("bump", None if d.bump is None else d.bump.texels),
+        ):
             if arr is None or id(arr) in seen:
                 continue
             seen.add(id(arr))

@@ -15,8 +15,8 @@ from luxel.lights import AreaLight, compile_lights
 from luxel.scene.data import SceneData, empty_scene_data
 from luxel.scene.model import Scene
 from luxel.shapes.interaction import FLAG_FLIP_NORMALS, FLAG_HAS_NORMALS
-from luxel.textures import build_texture_table
 from luxel.shapes.tangents import vertex_tangents
+from luxel.textures import build_texture_table
 from luxel.textures.bump import BUMP_NORMAL, build_bump_table
 
 __all__ = ["compile_scene"]

@@ -105,10 +105,16 @@ def mikktspace(
     len_os = np.linalg.norm(os_, axis=1)
     len_ot = np.linalg.norm(ot_, axis=1)
     ok_area = np.abs(area) > _TINY
-    vos = np.where((ok_area & (len_os > _TINY))[:, None],
-                   sign * os_ / np.where(len_os > 0, len_os, 1)[:, None], 0.0)  # fmt: skip
-    vot = np.where((ok_area & (len_ot > _TINY))[:, None],
-                   sign * ot_ / np.where(len_ot > 0, len_ot, 1)[:, None], 0.0)  # fmt: skip
+    vos = np.where(
+        (ok_area & (len_os > _TINY))[:, None],
+        sign * os_ / np.where(len_os > 0, len_os, 1)[:, None],
+        0.0,
+    )
+    vot = np.where(
+        (ok_area & (len_ot > _TINY))[:, None],
+        sign * ot_ / np.where(len_ot > 0, len_ot, 1)[:, None],
+        0.0,
+    )
     abs_area = np.where(ok_area, np.abs(area), 1.0)
     mag_s = np.where(ok_area, len_os / abs_area, 0.0)
     mag_t = np.where(ok_area, len_ot / abs_area, 0.0)
@@ -120,8 +126,19 @@ def mikktspace(
     out[..., 3] = -1.0  # preserving, for corners that no group reaches
     if good.size:
         edges = _edge_table(welded[good])
-        _groups_and_spaces(welded, good, edges, orient.copy(), with_any, vos, vot, p,
-                           n, _THRESHOLD_COS, out)  # fmt: skip
+        _groups_and_spaces(
+            welded,
+            good,
+            edges,
+            orient.copy(),
+            with_any,
+            vos,
+            vot,
+            p,
+            n,
+            _THRESHOLD_COS,
+            out,
+        )
     # ---- 2 (end). Degenerate corners copy a good corner's space ----------------------
     if degenerate.any() and good.size:
         good_w = welded[good].ravel()
@@ -150,8 +167,7 @@ def _edge_table(tris: NDArray[np.int64]) -> NDArray[np.int64]:
 
 
 @numba.njit(cache=True)
-def _groups_and_spaces(welded, good, edges, orient, with_any, vos, vot, p, n, thres,
-                       out):  # fmt: skip
+def _groups_and_spaces(welded, good, edges, orient, with_any, vos, vot, p, n, thres, out):
     ng = good.shape[0]
     # ---- Neighbours: pair each edge with the first free edge running the other way ----
     nbr = np.full((ng, 3), -1, np.int64)
@@ -205,8 +221,11 @@ def _groups_and_spaces(welded, good, edges, orient, with_any, vos, vot, p, n, th
                 c = 0 if welded[gt, 0] == rep else (1 if welded[gt, 1] == rep else 2)
                 if assigned[t, c] != -1:
                     continue
-                if with_any[gt] and assigned[t, 0] == -1 and assigned[t, 1] == -1 and (
-                    assigned[t, 2] == -1
+                if (
+                    with_any[gt]
+                    and assigned[t, 0] == -1
+                    and assigned[t, 1] == -1
+                    and (assigned[t, 2] == -1)
                 ):
                     orient[gt] = g_orient  # the one order dependency of the reference
                 if orient[gt] != g_orient:
@@ -222,8 +241,20 @@ def _groups_and_spaces(welded, good, edges, orient, with_any, vos, vot, p, n, th
                 if lft >= 0:
                     stack[top] = lft
                     top += 1
-            _group_spaces(welded, good, members[:count], rep, g_orient, with_any, vos,
-                          vot, p, n, thres, out)  # fmt: skip
+            _group_spaces(
+                welded,
+                good,
+                members[:count],
+                rep,
+                g_orient,
+                with_any,
+                vos,
+                vot,
+                p,
+                n,
+                thres,
+                out,
+            )
 
 
 @numba.njit(cache=True)
@@ -244,8 +275,7 @@ def _corner_of(welded, gt, rep):
 
 
 @numba.njit(cache=True)
-def _group_spaces(welded, good, mem, rep, g_orient, with_any, vos, vot, p, n, thres,
-                  out):  # fmt: skip
+def _group_spaces(welded, good, mem, rep, g_orient, with_any, vos, vot, p, n, thres, out):
     """Each member's sub-group space at vertex ``rep`` (GenerateTSpaces, EvalTspace)."""
     k = mem.shape[0]
     for a in range(k):

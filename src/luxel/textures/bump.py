@@ -421,9 +421,10 @@ class BumpMap:
 
     def __post_init__(self) -> None:
         t = np.ascontiguousarray(self.texels, np.float32)
-        if not (t.ndim == 2 or (t.ndim == 3 and t.shape[2] in (2, 3))) or min(
-            t.shape[:2]
-        ) < 1:
+        if (
+            not (t.ndim == 2 or (t.ndim == 3 and t.shape[2] in (2, 3)))
+            or min(t.shape[:2]) < 1
+        ):
             raise LuxelError(
                 "a bump map is (H, W) heights, (H, W, 2) derivatives or (H, W, 3) "
                 f"normals, got {t.shape}"

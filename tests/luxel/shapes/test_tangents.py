@@ -33,8 +33,9 @@ def _grid(n: int = 4, seed: int = 0):
     frame, _ = np.linalg.qr(rng.normal(size=(3, 3)))
     p = np.concatenate([flat, np.zeros((len(flat), 1))], 1) @ frame.T
     q = (np.arange(n)[:, None] * (n + 1) + np.arange(n)[None, :]).ravel()
-    idx = np.concatenate([np.stack([q, q + 1, q + n + 2], 1),
-                          np.stack([q, q + n + 2, q + n + 1], 1)])  # fmt: skip
+    idx = np.concatenate(
+        [np.stack([q, q + 1, q + n + 2], 1), np.stack([q, q + n + 2, q + n + 1], 1)]
+    )
     normal = frame[:, 2]
     if np.linalg.det(a) < 0:
         idx = idx[:, ::-1]  # keep the winding facing +normal is not required; harmless
@@ -47,8 +48,9 @@ def test_planar_patch_tangent_is_dp_du():
     # p = frame @ (x, y, 0), uv = A (x, y) + c  ->  dp/du = frame[:, :2] @ inv(A)[:, 0].
     dpdu = frame[:, :2] @ np.linalg.inv(a)[:, 0]
     dpdu /= np.linalg.norm(dpdu)
-    np.testing.assert_allclose(t[..., :3].reshape(-1, 3), np.tile(dpdu, (idx.size, 1)),
-                               atol=1e-6)  # fmt: skip
+    np.testing.assert_allclose(
+        t[..., :3].reshape(-1, 3), np.tile(dpdu, (idx.size, 1)), atol=1e-6
+    )
     sign = np.sign(np.linalg.det(a)) * np.sign(
         np.dot(np.cross(frame[:, 0], frame[:, 1]), n[0])
     )
@@ -77,15 +79,19 @@ def test_independent_of_indexing_and_order():
 def load_mesh_sphere():
     """A uv sphere with a seam (duplicated vertices at u = 0 / 1), smooth normals."""
     nu, nv = 24, 12
-    th, ph = np.meshgrid(np.linspace(0.05, np.pi - 0.05, nv + 1),
-                         np.linspace(0, 2 * np.pi, nu + 1), indexing="ij")  # fmt: skip
+    th, ph = np.meshgrid(
+        np.linspace(0.05, np.pi - 0.05, nv + 1),
+        np.linspace(0, 2 * np.pi, nu + 1),
+        indexing="ij",
+    )
     n = np.stack([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)], -1)
     uv = np.stack([ph / (2 * np.pi), 1 - th / np.pi], -1).reshape(-1, 2)
     n = n.reshape(-1, 3)
     row = nu + 1
     a = (np.arange(nv)[:, None] * row + np.arange(nu)[None, :]).ravel()
-    idx = np.concatenate([np.stack([a, a + row, a + 1], 1),
-                          np.stack([a + 1, a + row, a + row + 1], 1)])  # fmt: skip
+    idx = np.concatenate(
+        [np.stack([a, a + row, a + 1], 1), np.stack([a + 1, a + row, a + row + 1], 1)]
+    )
     return n.copy(), idx, n, uv
 
 
