@@ -48,6 +48,9 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+# Imported for its side effect: Numba's cache directory (keyed by luxel's sources).
+from luxel.util import jit as _jit  # noqa: F401
+
 __all__ = ["mikktspace", "vertex_tangents", "split_vertices"]
 
 _TINY = float(np.finfo(np.float32).tiny)  # the reference's NotZero: |x| > FLT_MIN
