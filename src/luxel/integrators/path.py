@@ -139,7 +139,7 @@ def trace(scene, max_depth, rr_depth, min_depth, o, d, skind, seed, pixel, index
         # Bumps by the surface method at every vertex; the screen-space methods (for
         # comparing them, `direct` and `normal`) stay out of this kernel, whose cold
         # compile they made ~10 s longer.
-        ns = bumped_normal(scene, mat, ns, dpdu, dpdv, u, v)
+        ns = bumped_normal(scene, mat, ns, dpdu, dpdv, u, v, prim, b1, b2)
         s, tt = shading_frame(ns, dpdu)
         wo = to_local(neg(d), s, tt, ns)
         dim = bounce_dim(depth - 1)
