@@ -147,6 +147,7 @@ from luxel.lights import area_Le, env_Le, sample_li, select_light
 from luxel.materials import MAT_DIFFUSE, bsdf_eval, bsdf_is_delta, bsdf_sample
 from luxel.samplers import sample_1d, sample_2d
 from luxel.shapes.interaction import surface_interaction
+from luxel.util.borrow import borrow
 from luxel.util.jit import device, kernel
 from luxel.util.vecmath import (
     coordinate_system,
@@ -561,8 +562,11 @@ def compute_records(scene, cache, points, gnormals, normals, pixels, indices, se
         p = (points[i, 0], points[i, 1], points[i, 2])
         ng = (gnormals[i, 0], gnormals[i, 1], gnormals[i, 2])
         nn = (normals[i, 0], normals[i, 1], normals[i, 2])
+        # The scene and cache without reference counting (util.borrow), as in the
+        # render kernel: the gathers' paths make the same device calls.
         r_harm, r_min, m = _gather(
-            scene, cache, p, ng, nn, M, N, seed, pixels[i], indices[i], emitted,
+            borrow(scene), borrow(cache), p, ng, nn, M, N, seed, pixels[i], indices[i],
+            emitted,
             lookups, a, mode, gradients, tail, depth_limit, rr_depth,
             Lbuf, rbuf, E[i], gr[i], gt[i], var[i], miss_p[i], miss_ng[i], miss_n[i],
         )  # fmt: skip
@@ -576,7 +580,7 @@ def compute_records(scene, cache, points, gnormals, normals, pixels, indices, se
 
 
 @kernel
-def probe_pixels(scene, cache, xs, ys, a, mode, gradients, seed, max_depth):
+def probe_pixels(scene_in, cache_in, xs, ys, a, mode, gradients, seed, max_depth):
     """Follow the centre ray of each pixel ``(xs[i], ys[i])`` to its first diffuse point
     (through mirrors and glass) and look the cache up there.
 
@@ -593,8 +597,10 @@ def probe_pixels(scene, cache, xs, ys, a, mode, gradients, seed, max_depth):
     fp = np.zeros(count)
     used_out = np.zeros(count, np.int64)
     radius_out = np.zeros(count)
-    rec_r = cache[5]
+    rec_r = cache_in[5]
     for q in numba.prange(count):
+        scene = borrow(scene_in)  # no reference counting (util.borrow)
+        cache = borrow(cache_in)
         o, d, rx_o, rx_d, ry_o, ry_d = generate_ray(
             scene.camera, xs[q] + 0.5, ys[q] + 0.5, 0.5, 0.5
         )
