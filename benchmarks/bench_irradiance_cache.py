@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 import luxel
+from luxel.scene.compile import compile_scene
 
 try:
     import flip_evaluator
@@ -75,12 +76,14 @@ class Study:
                  path_spp=(16, 64, 256, 1024)) -> None:  # fmt: skip
         self.name, self.scene, self.res, self.out = name, scene, res, out
         self.opts = {"min_depth": min_depth, "max_depth": -1}
+        # Compiled once: the times are of rendering, not of building the BVH.
+        self.data = compile_scene(scene)
         ref_file = out / f"reference_{name}_{res[0]}x{res[1]}_{ref_spp}.npy"
         if ref_file.exists():
             self.ref = np.load(ref_file)
         else:
             img, t = timed(scene, integrator="path", spp=ref_spp, resolution=res,
-                           seed=12345, options=self.opts)  # fmt: skip
+                           seed=12345, options=self.opts, compiled=self.data)  # fmt: skip
             self.ref = img.pixels.astype(np.float64)
             np.save(ref_file, self.ref)
             print(f"[{name}] reference: path {ref_spp} spp in {t:.1f} s")
@@ -89,7 +92,7 @@ class Study:
         raw = []
         for spp in path_spp:
             img, t = timed(scene, integrator="path", spp=spp, resolution=res, seed=1,
-                           options=self.opts)  # fmt: skip
+                           options=self.opts, compiled=self.data)  # fmt: skip
             raw.append((spp, t, relmse(img.pixels, self.ref), img.pixels))
         # measured(s) = C / s + C / ref_spp  =>  C = measured * s / (1 + s / ref_spp)
         c_spp = float(np.median([e * s / (1 + s / ref_spp) for s, _, e, _ in raw]))
@@ -107,7 +110,8 @@ class Study:
     def cache(self, spp: int, options: dict | None = None, label: str = "") -> dict:
         options = {**self.opts, **(options or {})}
         img, t = timed(self.scene, integrator="irradiance_cache", spp=spp,
-                       resolution=self.res, seed=1, options=options)  # fmt: skip
+                       resolution=self.res, seed=1, options=options,
+                       compiled=self.data)  # fmt: skip
         info = img.metadata["prepare"]
         err = relmse(img.pixels, self.ref) - self.ref_noise
         path_t = self.path_const / err if err > 0 else float("inf")
@@ -178,7 +182,7 @@ def main() -> None:
         ic = rows[1]
         spp_eq = max(1, int(round(ic["time"] / study.path_per_spp)))
         eq, _ = timed(scene, integrator="path", spp=spp_eq, resolution=res, seed=1,
-                      options=study.opts)  # fmt: skip
+                      options=study.opts, compiled=study.data)  # fmt: skip
         results[name]["equal_time"] = {
             "seconds": ic["time"], "path_spp": spp_eq,
             "path_relmse": relmse(eq.pixels, study.ref) - study.ref_noise,
