@@ -1,9 +1,19 @@
 """Rendering: the per-pixel kernel and the Python loop that runs it pass by pass.
 
-Each pass renders a range of sample indices for every pixel of the crop window. A pixel's
-samples are accumulated in index order into float64 sums, whatever the pass sizes, so the
-image for a given seed and sample count is bitwise identical for any thread count and any
-split into passes (the time-limited and progress-reporting modes included).
+Canonical passes
+    The samples of every pixel are cut into *canonical passes* of ``pass_spp`` samples
+    (indices ``k * pass_spp .. (k + 1) * pass_spp - 1``; the last pass may be shorter).
+    Each pass is summed from zero, in sample-index order, into float64 sums, and the
+    passes are added to the film in pass order. Floating-point addition is not
+    associative, so this partition is part of what defines the image (and of a
+    checkpoint's fingerprint); what does not matter is who computes a pass and when.
+    One process launches several passes at once and the kernel merges each as it ends;
+    a cluster (:mod:`luxel.distributed`) renders each pass from zero on some worker and
+    the client adds them in pass order, buffering those that arrive early. The same
+    IEEE additions happen in the same order, so the image for a given seed, sample
+    count and pass size is bitwise identical for any thread count, worker count,
+    arrival order, split into launches or tiles (the time-limited, checkpointed and
+    progress-reporting modes included).
 
 Reconstruction uses filter importance sampling (pbrt-v4 5.4.3): every sample lands in
 exactly one pixel, weighted by f/pdf of its filter offset, so pixels never race.
@@ -47,10 +57,16 @@ __all__ = [
     "RenderProgress",
     "render_pass",
     "TIME_LIMITED_SPP",
+    "PASS_SPP",
+    "RenderJob",
 ]
 
 #: Sample cap of a time-limited render when no spp is given.
 TIME_LIMITED_SPP = 1 << 20
+#: Samples per pixel of a canonical pass (module docstring): small enough that a
+#: checkpoint, a preview and a time limit come often, large enough that a 1080p pass
+#: is a task of seconds for a cluster worker.
+PASS_SPP = 8
 
 
 @functools.cache
@@ -81,12 +97,17 @@ def render_pass(integrator: str) -> Callable[..., None]:
         sums,
         weights,
         bad,
+        pass_spp=0,
     ):
         """Add samples ``first .. first+count-1`` of every pixel in the window.
 
         ``sums (y1-y0, x1-x0, 3)`` and ``weights (y1-y0, x1-x0)`` are float64
         accumulators; ``bad`` counts samples whose radiance was NaN or infinite (they
-        are dropped).
+        are dropped). With ``pass_spp > 0`` the samples of each canonical pass
+        (indices ``k * pass_spp ..``, module docstring) are summed from zero and the
+        pass's sum is then added to the running sums; ``first`` must start a pass.
+        With ``pass_spp = 0`` the running sums continue sample by sample (the
+        viewer's progressive passes).
         """
         nx = x1 - x0
         n = nx * (y1 - y0)
@@ -101,12 +122,18 @@ def render_pass(integrator: str) -> Callable[..., None]:
             px = x0 + ix
             py = y0 + iy
             pixel = py * width + px
-            # Continue the pixel's running sums, so that how samples are split into
-            # passes never changes the order of the additions (bitwise-identical images).
             sr = sums[iy, ix, 0]
             sg = sums[iy, ix, 1]
             sb = sums[iy, ix, 2]
             sw = weights[iy, ix]
+            # The open pass's sums: from zero in a canonical pass, else the running
+            # sums themselves.
+            carry = pass_spp <= 0
+            ar = sr if carry else 0.0
+            ag = sg if carry else 0.0
+            ab = sb if carry else 0.0
+            aw = sw if carry else 0.0
+            pending = 0
             nbad = 0
             for index in range(first, first + count):
                 f1, f2 = sample_2d(skind, seed, pixel, index, DIM_FILM, spp)
@@ -133,12 +160,35 @@ def render_pass(integrator: str) -> Callable[..., None]:
                     spp,
                 )
                 if is_finite_rgb(L):
-                    sr += w * L[0]
-                    sg += w * L[1]
-                    sb += w * L[2]
+                    ar += w * L[0]
+                    ag += w * L[1]
+                    ab += w * L[2]
                 else:
                     nbad += 1
-                sw += w
+                aw += w
+                pending += 1
+                if not carry and (index + 1) % pass_spp == 0:
+                    # A pass is complete: merge it, exactly as the cluster's client
+                    # adds a worker's pass to the film (luxel.distributed).
+                    sr += ar
+                    sg += ag
+                    sb += ab
+                    sw += aw
+                    ar = 0.0
+                    ag = 0.0
+                    ab = 0.0
+                    aw = 0.0
+                    pending = 0
+            if carry:
+                sr = ar
+                sg = ag
+                sb = ab
+                sw = aw
+            elif pending > 0:  # the last, shorter pass of the render
+                sr += ar
+                sg += ag
+                sb += ab
+                sw += aw
             sums[iy, ix, 0] = sr
             sums[iy, ix, 1] = sg
             sums[iy, ix, 2] = sb
@@ -152,12 +202,99 @@ def render_pass(integrator: str) -> Callable[..., None]:
 
 @dataclass
 class RenderProgress:
-    """What a progress callback is told after each pass."""
+    """What a progress callback is told after each merged pass."""
 
-    samples_done: int  # per pixel
+    samples_done: int  # per pixel, in the film (merged passes)
     samples_total: int  # per pixel (the cap when time-limited)
     elapsed: float  # seconds
     pixels: int
+    #: Per pixel, finished anywhere: the film's samples and, on a cluster, passes
+    #: that arrived early and wait for an earlier one to be merged.
+    samples_finished: int = 0
+
+
+@dataclass(frozen=True)
+class RenderJob:
+    """Everything a render pass needs, as plain picklable values.
+
+    The image is a function of these alone: a cluster worker that is sent a job renders
+    the same pass bit for bit as the client would (:mod:`luxel.distributed`).
+
+    Attributes
+    ----------
+    integrator : str
+        Name in ``INTEGRATORS``.
+    data : SceneData
+        The compiled scene.
+    opts : (N,) float64
+        The integrator's option row.
+    aux : tuple
+        What the integrator's ``prepare`` built (empty without one).
+    sampler : int
+        Sampler tag.
+    seed, spp : int
+    window : (x0, y0, x1, y1)
+        Pixels rendered, half-open.
+    width : int
+        Full image width (pixel ids are ``y * width + x``).
+    filter_tag : int
+    filter_params : (FILTER_PARAMS,) float64
+    pass_spp : int
+        Samples per pixel of a canonical pass (module docstring).
+    """
+
+    integrator: str
+    data: SceneData
+    opts: np.ndarray
+    aux: tuple
+    sampler: int
+    seed: int
+    spp: int
+    window: tuple[int, int, int, int]
+    width: int
+    filter_tag: int
+    filter_params: np.ndarray
+    pass_spp: int
+
+    @property
+    def passes(self) -> int:
+        """How many canonical passes make the image."""
+        return -(-self.spp // self.pass_spp)
+
+    def pass_range(self, k: int) -> tuple[int, int]:
+        """``(first, count)``: the sample indices of pass ``k``."""
+        first = k * self.pass_spp
+        return first, min(self.pass_spp, self.spp - first)
+
+    def film_shape(self, rows: tuple[int, int] | None = None) -> tuple[int, int]:
+        """``(h, w)`` of the window, or of its rows ``r0 .. r1-1``."""
+        x0, y0, x1, y1 = self.window
+        r0, r1 = (0, y1 - y0) if rows is None else rows
+        return r1 - r0, x1 - x0
+
+    def launch(
+        self,
+        first: int,
+        count: int,
+        sums: np.ndarray,
+        weights: np.ndarray,
+        bad: np.ndarray,
+        rows: tuple[int, int] | None = None,
+    ) -> None:
+        """Add samples ``first .. first+count-1`` to the running sums.
+
+        ``first`` starts a canonical pass; ``count`` ends one or the render.
+        ``rows`` restricts it to window rows ``r0 .. r1-1`` (a tile), whose arrays
+        ``sums (r1-r0, w, 3)``, ``weights`` and ``bad (r1-r0, w)`` are then given.
+        """
+        x0, y0, x1, y1 = self.window
+        if rows is not None:
+            y0, y1 = y0 + rows[0], y0 + rows[1]
+        render_pass(self.integrator)(
+            self.data, self.opts, self.aux, self.sampler, self.seed, self.spp,
+            first, count, x0, y0, x1, y1, self.width, self.filter_tag,
+            self.filter_params, sums, weights, bad, self.pass_spp,
+        )  # fmt: skip
 
 
 def _options(name: str, overrides: dict[str, Any]) -> np.ndarray:
@@ -173,6 +310,11 @@ def _options(name: str, overrides: dict[str, Any]) -> np.ndarray:
         return module.options_array(**overrides)
     except (ValueError, TypeError) as err:
         raise LuxelError(f"integrator {name!r}: {err}") from None
+
+
+#: The film: running sums (h, w, 3), weight sums (h, w), invalid-sample counts (h, w)
+#: and the samples per pixel done.
+Film = tuple[np.ndarray, np.ndarray, np.ndarray, int]
 
 
 def render(
@@ -196,6 +338,12 @@ def render(
     checkpoint_interval: float = 60.0,
     resume: str | Path | None = None,
     argv: list[str] | None = None,
+    pass_spp: int = PASS_SPP,
+    workers: int | None = None,
+    scheduler: Any = None,
+    tiles: int = 1,
+    preview: str | Path | None = None,
+    preview_interval: float = 1.0,
 ) -> Image:
     """Render ``scene`` and return the image.
 
@@ -212,7 +360,8 @@ def render(
         Path length limit for ``path``/``randomwalk`` (Mitsuba convention).
     seed : int, optional
         Sampler seed (default: the scene's). The image depends only on the seed, the
-        sample count and the scene, never on ``threads``.
+        sample count, ``pass_spp`` and the scene, never on ``threads``, ``workers``
+        or ``tiles``.
     sampler : str, optional
         ``independent``, ``stratified`` or ``sobol``.
     resolution : (width, height), optional
@@ -222,9 +371,9 @@ def render(
     pixel : (x, y), optional
         Render one pixel (a 1x1 crop), for debugging.
     threads : int, optional
-        Worker threads (default: all cores).
+        Worker threads (default: all cores); on a cluster, each worker's.
     time_limit : float, optional
-        Seconds: render passes until the time is spent (at least one sample).
+        Seconds: render passes until the time is spent (at least one pass).
     options : dict, optional
         Integrator options (see each integrator's documentation).
     progress : callable, optional
@@ -245,6 +394,25 @@ def render(
         the uninterrupted render's.
     argv : list of str, optional
         The command line stored in checkpoints (``luxel render --resume F``).
+    pass_spp : int
+        Samples per pixel of a canonical pass (default ``PASS_SPP``): each pass is
+        summed from zero and the passes are added in order, here and on a cluster
+        alike. It is part of what defines the image (and of a checkpoint's
+        fingerprint).
+    workers : int, optional
+        Render on a local Dask cluster of this many worker processes
+        (:mod:`luxel.distributed`; needs ``pip install 'luxel[distributed]'``).
+    scheduler : str or distributed.Client, optional
+        Render on an existing Dask cluster: its scheduler's address
+        (``tcp://host:8786``) or a connected client.
+    tiles : int
+        On a cluster, split every pass into this many bands of rows (more tasks for
+        large images; the image does not change).
+    preview : path, optional
+        Rewrite this PNG (atomically) with the film so far as passes are merged, at
+        most every ``preview_interval`` seconds, and at the end.
+    preview_interval : float
+        Seconds between preview writes (default 1).
 
     Raises
     ------
@@ -273,6 +441,14 @@ def render(
         spp = TIME_LIMITED_SPP if time_limit is not None else settings.spp
     if spp <= 0:
         raise LuxelError(f"spp must be positive, got {spp}")
+    if pass_spp <= 0:
+        raise LuxelError(f"pass size must be positive, got {pass_spp} spp")
+    if tiles < 1:
+        raise LuxelError(f"tiles must be >= 1, got {tiles}")
+    if workers is not None and scheduler is not None:
+        raise LuxelError("give workers (a local cluster) or a scheduler, not both")
+    if workers is not None and workers < 1:
+        raise LuxelError(f"workers must be >= 1, got {workers}")
     seed = settings.seed if seed is None else seed
     sampler_name = sampler or settings.sampler
     if sampler_name not in SAMPLERS:
@@ -296,10 +472,15 @@ def render(
         )
     if time_limit is not None and not time_limit > 0:
         raise LuxelError(f"time limit must be positive, got {time_limit}")
+    if not checkpoint_interval > 0:
+        raise LuxelError(
+            f"checkpoint interval must be positive, got {checkpoint_interval}"
+        )
+    if not preview_interval > 0:
+        raise LuxelError(f"preview interval must be positive, got {preview_interval}")
+    if preview is not None and Path(preview).suffix.lower() != ".png":
+        raise LuxelError("the preview must be a .png", file=preview)
     data = compiled if compiled is not None else compile_scene(scene)
-    sums = np.zeros((y1 - y0, x1 - x0, 3))
-    weights = np.zeros((y1 - y0, x1 - x0))
-    bad = np.zeros((y1 - y0, x1 - x0), np.int64)
     fparams = scene.filter.params()
     previous_threads = numba.get_num_threads()
     if threads is not None:
@@ -310,37 +491,30 @@ def render(
     module = INTEGRATORS[name]
     if cache_file is not None and not hasattr(module, "prepare"):
         raise LuxelError(f"integrator {name!r} keeps no cache (cache_file)")
-    kernel_ = render_pass(name)
-    aux: tuple = ()
     prepare_info: dict[str, Any] = {}
+    cluster_info: dict[str, Any] = {}
 
-    # The film: running sums, weight sums, invalid-sample counts and the samples per
-    # pixel done, replaced as one tuple after each pass so that a Ctrl-C between two
+    # The film, replaced as one tuple after each pass so that a Ctrl-C between two
     # statements never leaves sums and count out of step (a checkpoint must not hold
     # a pass's samples without counting them).
-    film = (sums, weights, bad, 0)
+    shape = (y1 - y0, x1 - x0)
+    film: Film = (np.zeros((*shape, 3)), np.zeros(shape), np.zeros(shape, np.int64), 0)
 
-    def launch(first: int, count: int, out) -> None:
-        kernel_(
-            data, opts, aux, SAMPLERS[sampler_name], seed, spp,
-            first, count, x0, y0, x1, y1, width, scene.filter.tag, fparams,
-            out[0], out[1], out[2],
-        )  # fmt: skip
-
-    if not checkpoint_interval > 0:
-        raise LuxelError(
-            f"checkpoint interval must be positive, got {checkpoint_interval}"
-        )
     fp = None
     if checkpoint is not None or resume is not None:
         fp = fingerprint(
             data, integrator=name, opts=opts, sampler=sampler_name, seed=seed, spp=spp,
             window=(x0, y0, x1, y1), filter=int(scene.filter.tag), fparams=fparams,
+            pass_spp=pass_spp,
         )  # fmt: skip
     if resume is not None:
         cp = load_checkpoint(resume)
         check_fingerprint(resume, cp.fingerprint, fp)
-        if cp.sums.shape != sums.shape or cp.done > spp:
+        if (
+            cp.sums.shape != film[0].shape
+            or cp.done > spp
+            or (cp.done % pass_spp and cp.done != spp)
+        ):
             raise LuxelError(
                 "corrupt checkpoint (film size or sample count)", file=resume
             )
@@ -363,6 +537,7 @@ def render(
             "spp": f_done,
             "sampler": sampler_name,
             "seed": seed,
+            "pass_spp": pass_spp,
             "resolution": (width, height),
             "crop": (x0, y0, x1, y1),
             "time": elapsed,
@@ -373,13 +548,41 @@ def render(
         }
         if prepare_info:
             metadata["prepare"] = prepare_info
+        if cluster_info:
+            metadata["distributed"] = cluster_info
         return Image(pixels.astype(np.float32), metadata)
 
     first = film[3]
     start = time.perf_counter()
+    saved_at = previewed_at = start
+
+    def commit(new: Film, finished: int | None = None) -> float:
+        """Take ``new`` as the film; checkpoint, preview and report; the time spent."""
+        nonlocal film, saved_at, previewed_at
+        film = new
+        now = time.perf_counter()
+        elapsed = now - start
+        if checkpoint is not None and now - saved_at >= checkpoint_interval:
+            save()
+            saved_at = time.perf_counter()
+        if preview is not None and (
+            now - previewed_at >= preview_interval or film[3] >= spp
+        ):
+            image(elapsed, first).save(preview, exposure=settings.exposure)
+            previewed_at = time.perf_counter()
+        if progress is not None:
+            pixels = film[0].shape[0] * film[0].shape[1]
+            done = film[3]
+            progress(RenderProgress(done, spp, elapsed, pixels,
+                                    max(done, finished or 0)))  # fmt: skip
+        return elapsed
+
     try:
+        aux: tuple = ()
         if hasattr(module, "prepare"):
-            # The pre-pass (luxel.integrators.prepare); its time is reported apart.
+            # The pre-pass (luxel.integrators.prepare), run once here, also for a
+            # cluster render (its workers are sent what it built); its time is
+            # reported apart.
             t_prepare = time.perf_counter()
             ctx = PrepareContext(
                 scene=scene, data=data, opts=opts, options=dict(opts_dict),
@@ -389,48 +592,72 @@ def render(
             )  # fmt: skip
             aux, prepare_info = module.prepare(ctx)
             prepare_info = {**prepare_info, "seconds": time.perf_counter() - t_prepare}
+        job = RenderJob(
+            integrator=name, data=data, opts=opts, aux=aux,
+            sampler=SAMPLERS[sampler_name], seed=seed, spp=spp,
+            window=(x0, y0, x1, y1), width=width, filter_tag=int(scene.filter.tag),
+            filter_params=fparams, pass_spp=pass_spp,
+        )  # fmt: skip
         # A launch with no samples compiles the kernel (or loads it from the cache), so
-        # that the clock, the time limit and samples/s measure rendering only.
-        launch(0, 0, film)
+        # that the clock, the time limit and samples/s measure rendering only (and a
+        # local cluster's workers then load it from the disk cache).
+        job.launch(0, 0, *film[:3])
         start = time.perf_counter()
-        saved_at = start
-        # Passes grow so that each takes roughly half a second after the first: frequent
-        # progress without the per-launch overhead dominating small renders.
-        batch = 1
-        while film[3] < spp:
-            done = film[3]
-            count = min(batch, spp - done)
-            t0 = time.perf_counter()
-            if checkpoint is None:
-                launch(done, count, film)
-                film = (film[0], film[1], film[2], done + count)
-            else:
-                # Into copies, committed in one assignment (see `film` above).
-                work = (film[0].copy(), film[1].copy(), film[2].copy())
-                launch(done, count, work)
-                film = (*work, done + count)
-            dt = time.perf_counter() - t0
-            elapsed = time.perf_counter() - start
-            if checkpoint is not None and time.perf_counter() - saved_at >= (
-                checkpoint_interval
-            ):
-                save()
-                saved_at = time.perf_counter()
-            if progress is not None:
-                progress(RenderProgress(film[3], spp, elapsed, film[0].shape[0]
-                                        * film[0].shape[1]))  # fmt: skip
-            if time_limit is not None and elapsed >= time_limit:
-                break
-            per_sample = dt / count
-            budget = 0.5 if time_limit is None else min(0.5, time_limit - elapsed)
-            batch = max(1, min(4 * batch, int(budget / max(per_sample, 1e-9))))
+        saved_at = previewed_at = start
+        if workers is not None or scheduler is not None:
+            from luxel.distributed import render_on_cluster
+
+            cluster_info = render_on_cluster(
+                job, lambda: film, commit, workers=workers, scheduler=scheduler,
+                threads=threads, tiles=tiles, time_limit=time_limit,
+            )  # fmt: skip
+        else:
+            _render_here(job, lambda: film, commit, time_limit=time_limit,
+                         copies=checkpoint is not None)  # fmt: skip
         save()
+        if preview is not None:
+            image(time.perf_counter() - start, first).save(
+                preview, exposure=settings.exposure
+            )
     except KeyboardInterrupt:
         save()
         raise RenderInterrupted(image(time.perf_counter() - start, first)) from None
     finally:
         numba.set_num_threads(previous_threads)
     return image(time.perf_counter() - start, first)
+
+
+def _render_here(
+    job: RenderJob,
+    current: Callable[[], Film],
+    commit: Callable[[Film, int | None], float],
+    *,
+    time_limit: float | None,
+    copies: bool,
+) -> None:
+    """Render ``job``'s passes in this process, continuing the film ``current()``.
+
+    With ``copies`` each launch fills copies of the film's arrays, committed with the
+    new count in one assignment (a checkpoint must never see uncounted samples).
+    """
+    # Launches take whole passes and grow so that each takes roughly half a second
+    # after the first: frequent progress without the per-launch overhead dominating.
+    batch = 1  # passes per launch
+    while current()[3] < job.spp:
+        sums, weights, bad, done = current()
+        count = min(batch * job.pass_spp, job.spp - done)
+        work = (sums, weights, bad)
+        if copies:
+            work = (sums.copy(), weights.copy(), bad.copy())
+        t0 = time.perf_counter()
+        job.launch(done, count, *work)
+        dt = time.perf_counter() - t0
+        elapsed = commit((*work, done + count), None)
+        if time_limit is not None and elapsed >= time_limit:
+            break
+        per_pass = dt / -(-count // job.pass_spp)
+        budget = 0.5 if time_limit is None else min(0.5, time_limit - elapsed)
+        batch = max(1, min(4 * batch, int(budget / max(per_pass, 1e-9))))
 
 
 class RenderInterrupted(KeyboardInterrupt):

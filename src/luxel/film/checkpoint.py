@@ -4,7 +4,8 @@ A render accumulates, per pixel and in sample-index order, float64 sums of weigh
 radiance and of weights (:mod:`luxel.renderer`). A checkpoint stores those sums, the
 count of invalid samples, the number of samples per pixel done, and a *fingerprint* of
 everything that decides the image: a SHA-256 of every array of the compiled scene and
-the settings (integrator and its option row, sampler, seed, spp, window, filter).
+the settings (integrator and its option row, sampler, seed, spp, window, filter, and
+the canonical pass size, which decides the order of the additions).
 Resuming continues the same sums from the next sample index, so the final image is
 bitwise the one an uninterrupted render gives.
 
@@ -39,7 +40,7 @@ __all__ = [
 ]
 
 #: Bumped when the layout changes; older files are refused.
-VERSION = 1
+VERSION = 2  # 2: passes of pass_spp samples summed from zero
 
 
 @dataclass
@@ -145,6 +146,7 @@ _NAMES = {
     "window": "the image window (resolution or crop)",
     "filter": "the reconstruction filter",
     "fparams": "the reconstruction filter",
+    "pass_spp": "the pass size (--pass-spp)",
 }
 
 

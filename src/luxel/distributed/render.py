@@ -1,0 +1,228 @@
+"""A render on a Dask cluster: passes as tasks, merged in order on the client.
+
+The client sends the job to the workers that lack it (:mod:`luxel.distributed.worker`),
+then keeps a bounded number of pass tasks in flight, earliest passes first (two per
+worker thread: enough to hide a round trip, few enough that the merge buffer stays
+small and a time limit stops promptly). Each result is merged in pass order
+(:mod:`luxel.distributed.merge`) and handed to the renderer's ``commit``, which
+checkpoints, previews and reports progress exactly as for a single-process render.
+
+Faults
+    A worker that dies mid-pass (or holds a finished result the client has not yet
+    fetched) has its tasks re-run elsewhere by Dask's scheduler; Dask gives up on a
+    task that kills ``distributed.scheduler.allowed-failures`` + 1 workers (default 4)
+    and the render stops with that. A task that raises is retried on workers it has
+    not failed on, up to ``MAX_TRIES`` of them; when it has failed on all of those (or
+    on every worker there is) the render stops with the worker's own error, on one line.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import pickle
+import time
+import uuid
+from collections import deque
+from collections.abc import Callable
+from typing import Any
+
+from luxel.distributed.cluster import open_cluster
+from luxel.distributed.merge import PassMerger, PassResult, tile_rows
+from luxel.distributed.worker import (
+    PassFailed,
+    SceneMissing,
+    _sources,
+    holds,
+    install,
+    run_pass,
+)
+from luxel.errors import LuxelError
+from luxel.film.checkpoint import _digest
+from luxel.renderer import Film, RenderJob
+
+__all__ = ["render_on_cluster", "job_digest", "MAX_TRIES"]
+
+#: Distinct workers a failing task is tried on before the render gives up.
+MAX_TRIES = 3
+
+
+def job_digest(job: RenderJob) -> str:
+    """SHA-256 of the job's content (every array of the scene, the aux arrays, the
+    settings) and of the luxel sources: equal digests render equal bits."""
+    h = hashlib.sha256(_sources().encode())
+    for name in job.__dataclass_fields__:
+        h.update(name.encode())
+        _digest(getattr(job, name), h)
+    return h.hexdigest()
+
+
+class _Shipper:
+    """Sends the job to workers that lack it, once each (module docstring)."""
+
+    def __init__(self, client: Any, job: RenderJob, digest: str) -> None:
+        self.client = client
+        self.job = job
+        self.digest = digest
+        self.key = f"luxel-job-{digest[:32]}"
+        self.bytes = len(pickle.dumps(job, protocol=5))
+        self.sent: list[str] = []  # worker addresses, one entry per send
+
+    def ensure(self, addresses: list[str] | None = None) -> None:
+        """Send the job to those of ``addresses`` (default: all workers) lacking it."""
+        have = self.client.run(holds, self.digest, workers=addresses)
+        missing = [a for a, ok in have.items() if not ok]
+        if not missing:
+            return
+        futures = self.client.scatter({self.key: self.job}, workers=missing,
+                                      broadcast=True, hash=False)  # fmt: skip
+        self.client.run(install, self.key, self.digest, _sources(), workers=missing)
+        # The workers keep their own copies (worker._JOBS); Dask's may go.
+        del futures
+        self.sent += missing
+
+
+def render_on_cluster(
+    job: RenderJob,
+    current: Callable[[], Film],
+    commit: Callable[[Film, int | None], float],
+    *,
+    workers: int | None,
+    scheduler: Any,
+    threads: int | None,
+    tiles: int,
+    time_limit: float | None,
+) -> dict[str, Any]:
+    """Render the passes of ``job`` that the film ``current()`` lacks, on a cluster.
+
+    ``commit(film, finished)`` takes each merged film (``finished``: samples per pixel
+    done anywhere, merged or held) and returns the seconds spent since the start.
+
+    Returns
+    -------
+    dict
+        What the cluster did: ``workers`` (at the start), ``scene_bytes`` (the
+        pickled job), ``scene_sends`` (workers sent it), ``tasks``, ``reruns``
+        (tasks submitted again after a failure or a missing scene; re-runs of a dead
+        worker's tasks are Dask's and not counted), ``result_bytes`` (arrays sent
+        back), ``task_seconds`` (kernel time, summed over tasks), ``passes_by``
+        (worker address -> tasks it returned).
+    """
+    film = current()
+    if film[3] >= job.spp:
+        return {}
+    with open_cluster(workers=workers, scheduler=scheduler, threads=threads) as (
+        client,
+        worker_threads,
+    ):
+        return _run(client, job, current, commit, worker_threads, tiles, time_limit)
+
+
+def _run(
+    client: Any,
+    job: RenderJob,
+    current: Callable[[], Film],
+    commit: Callable[[Film, int | None], float],
+    threads: int | None,
+    tiles: int,
+    time_limit: float | None,
+) -> dict[str, Any]:
+    from distributed import as_completed
+    from distributed.scheduler import KilledWorker
+
+    t_start = time.perf_counter()
+    digest = job_digest(job)
+    shipper = _Shipper(client, job, digest)
+    shipper.ensure()
+    rows = tile_rows(job.film_shape()[0], tiles)
+    film = current()
+    first_pass = film[3] // job.pass_spp
+    merger = PassMerger(job, rows, first_pass)
+    todo = deque((k, t) for k in range(merger.next, job.passes) for t in range(len(rows)))
+    info: dict[str, Any] = {
+        "workers": len(client.scheduler_info()["workers"]),
+        "scene_bytes": shipper.bytes,
+        "scene_sends": 0,
+        "tasks": 0,
+        "reruns": 0,
+        "result_bytes": 0,
+        "task_seconds": 0.0,
+        "passes_by": {},
+        "tiles": len(rows),
+    }
+    inflight: dict[Any, tuple[int, int]] = {}
+    failed: dict[tuple[int, int], set[str]] = {}
+    ac = as_completed()
+
+    def submit(k: int, t: int, only: list[str] | None = None) -> None:
+        where = {} if only is None else {"workers": only, "allow_other_workers": False}
+        future = client.submit(
+            run_pass, digest, k, rows[t], threads,
+            key=f"luxel-pass-{k}-{t}-{uuid.uuid4().hex[:8]}", pure=False,
+            priority=-k, **where,
+        )  # fmt: skip
+        inflight[future] = (k, t)
+        ac.add(future)
+        info["tasks"] += 1
+
+    def fill() -> None:
+        slots = 2 * max(1, sum(client.nthreads().values()))
+        while todo and len(inflight) < slots:
+            submit(*todo.popleft())
+
+    try:
+        fill()
+        for future in ac:
+            k, t = inflight.pop(future)
+            if future.status == "cancelled":
+                raise LuxelError(f"the cluster cancelled pass {k}")
+            if future.status == "error":
+                err = future.exception()
+                if isinstance(err, SceneMissing):
+                    # A worker that joined (or restarted) after the start.
+                    shipper.ensure([err.args[0]])
+                    info["reruns"] += 1
+                    submit(k, t)
+                elif isinstance(err, PassFailed):
+                    tried = failed.setdefault((k, t), set())
+                    tried.add(err.args[0])
+                    others = sorted(set(client.nthreads()) - tried)
+                    if not others or len(tried) >= MAX_TRIES:
+                        where = (f" (and {len(tried) - 1} other workers)"
+                                 if len(tried) > 1 else "")  # fmt: skip
+                        raise LuxelError(f"pass {k} failed {err}{where}")
+                    info["reruns"] += 1
+                    submit(k, t, others)
+                elif isinstance(err, KilledWorker):
+                    raise LuxelError(
+                        f"pass {k} killed {err.allowed_failures + 1} workers in a row "
+                        f"(last {getattr(err.last_worker, 'address', err.last_worker)})"
+                    )
+                else:
+                    text = " ".join(str(err).split())
+                    raise LuxelError(f"the cluster lost pass {k}: "
+                                     f"{type(err).__name__}: {text}")  # fmt: skip
+            else:
+                result: PassResult = future.result()
+                info["result_bytes"] += result.nbytes
+                info["task_seconds"] += result.seconds
+                by = info["passes_by"]
+                by[result.worker] = by.get(result.worker, 0) + 1
+                merger.add(k, t, result)
+                new = merger.merge(current())
+                elapsed = commit(new, new[3] + merger.held_samples)
+                if current()[3] >= job.spp:
+                    break
+                # A time-limited render stops once a pass is merged and the time is up.
+                if (
+                    time_limit is not None
+                    and elapsed >= time_limit
+                    and merger.next > first_pass
+                ):
+                    break
+            fill()
+    finally:
+        for future in inflight:
+            future.cancel()
+        info["scene_sends"] = len(shipper.sent)
+        info["seconds"] = time.perf_counter() - t_start
+    return info
