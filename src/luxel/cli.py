@@ -224,6 +224,48 @@ def _build_parser() -> argparse.ArgumentParser:
         "describe the same render. The image is bitwise the uninterrupted one",
     )
     r.add_argument(
+        "--pass-spp",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help="samples per pixel of one pass (default 8): each pass is summed from "
+        "zero and the passes are added in order, on one machine and on a cluster "
+        "alike, so it is part of what defines the image bit for bit (and of a "
+        "checkpoint). Larger passes send less data per sample to a cluster's client",
+    )
+    r.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help="render on a local Dask cluster of N worker processes, each using "
+        "--threads threads (default: the cores / N); the image is bitwise the "
+        "single-process one. Needs pip install 'luxel[distributed]'",
+    )
+    r.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="render on an existing Dask cluster, e.g. tcp://host:8786 (start it with "
+        "'dask scheduler' and 'dask worker ADDRESS --nthreads 1' on each machine; "
+        "see docs/distributed.md). Same image as on one machine",
+    )
+    r.add_argument(
+        "--tiles",
+        type=_positive_int,
+        default=1,
+        metavar="N",
+        help="with --workers/--scheduler: split every pass into N bands of rows, for "
+        "more tasks than passes on large images (the image does not change)",
+    )
+    r.add_argument(
+        "--preview",
+        default=None,
+        metavar="FILE.png",
+        help="rewrite this PNG (atomically) with the image so far as passes are "
+        "merged, at most once a second, and at the end",
+    )
+    r.add_argument(
         "--cache-file",
         default=None,
         metavar="FILE",
@@ -618,7 +660,9 @@ def _render(args: argparse.Namespace) -> int:
             done, total = min(p.elapsed, args.time_limit), args.time_limit
             spp = f"{p.samples_done} spp"
         else:
-            done, total = p.samples_done, p.samples_total
+            # On a cluster: every finished sample, merged or waiting for an earlier
+            # pass; the rate is the merged image's.
+            done, total = max(p.samples_done, p.samples_finished), p.samples_total
             spp = f"{p.samples_done}/{p.samples_total} spp"
         progress.update(
             task,
@@ -648,6 +692,11 @@ def _render(args: argparse.Namespace) -> int:
             checkpoint_interval=args.checkpoint_interval,
             resume=args.resume,
             argv=args.argv,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            tiles=args.tiles,
+            preview=args.preview,
+            **({} if args.pass_spp is None else {"pass_spp": args.pass_spp}),
         )
     except RenderInterrupted as stop:
         # Ctrl-C: the samples done so far (and the checkpoint, if any) are kept.
@@ -677,8 +726,10 @@ def _render(args: argparse.Namespace) -> int:
         written.append(out.with_suffix(".exr"))
     m = image.metadata
     if not args.quiet:
+        cluster = m.get("distributed")
+        on = f" on {cluster['workers']} workers" if cluster else ""
         console.print(
-            f"{m['integrator']}, {m['spp']} spp, {image.width}x{image.height} in "
+            f"{m['integrator']}, {m['spp']} spp, {image.width}x{image.height}{on} in "
             f"{m['time']:.2f} s ({m['samples_per_second'] / 1e6:.2f} M samples/s) -> "
             + ", ".join(str(w) for w in written)
         )

@@ -447,6 +447,8 @@ def render(
         raise LuxelError(f"tiles must be >= 1, got {tiles}")
     if workers is not None and scheduler is not None:
         raise LuxelError("give workers (a local cluster) or a scheduler, not both")
+    if tiles != 1 and workers is None and scheduler is None:
+        raise LuxelError("tiles split a cluster's tasks: give workers or a scheduler")
     if workers is not None and workers < 1:
         raise LuxelError(f"workers must be >= 1, got {workers}")
     seed = settings.seed if seed is None else seed
