@@ -9,7 +9,6 @@ from __future__ import annotations
 import os
 import signal
 
-import numpy as np
 import pytest
 
 import luxel
@@ -122,8 +121,9 @@ def test_a_pass_failing_on_every_worker_is_reported_in_one_line(
         with pytest.raises(LuxelError, match=r"pass \d+ failed on worker .* another "
                            r"version .* \(and 1 other workers\)"):  # fmt: skip
             luxel.render(luxel.load(), scheduler=cluster.scheduler_address, **KW)
+        out = str(tmp_path / "no.exr")
         status = main(["render", "--scheduler", cluster.scheduler_address, "--spp", "8",
-                       "--resolution", "8x8", "-q", "-o", str(tmp_path / "no.exr")])  # fmt: skip
+                       "--resolution", "8x8", "-q", "-o", out])  # fmt: skip
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 2 and len(err) == 1 and err[0].startswith("luxel: error: pass ")
     assert not (tmp_path / "no.exr").exists()
