@@ -98,5 +98,6 @@ def test_tile_rows_cover_the_window_once():
         for tiles in (1, 3, 100):
             rows = tile_rows(height, tiles)
             assert rows[0][0] == 0 and rows[-1][1] == height
-            assert all(a[1] == b[0] and a[0] < a[1] for a, b in zip(rows[:-1], rows[1:], strict=True))
+            assert all(r0 < r1 for r0, r1 in rows)
+            assert all(rows[i][1] == rows[i + 1][0] for i in range(len(rows) - 1))
             assert len(rows) == min(tiles, height)
