@@ -21,15 +21,22 @@ RES = (24, 24)
 KW = dict(spp=24, resolution=RES, seed=11, integrator="path")
 
 
+def _local_cluster(processes: bool = True):
+    """Two workers on the loopback interface, one Dask thread each."""
+    return distributed.LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=processes,
+        host="127.0.0.1" if processes else None,
+        dashboard_address="127.0.0.1:0",
+        silence_logs=50,
+    )
+
+
 @pytest.fixture(scope="module")
 def client():
     """Two worker processes, one Dask thread and one Numba thread each."""
-    with (
-        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                 host="127.0.0.1", dashboard_address="127.0.0.1:0",
-                                 silence_logs=40) as cluster,  # fmt: skip
-        distributed.Client(cluster) as c,
-    ):
+    with _local_cluster() as cluster, distributed.Client(cluster) as c:
         c.wait_for_workers(2, timeout=60)
         yield c
 
@@ -81,12 +88,7 @@ def test_the_irradiance_cache_is_built_once_and_shared(client):
 def test_a_worker_killed_mid_render_loses_no_pass(expect):
     scene = luxel.load()
     killed: list[int] = []
-    with (
-        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                 host="127.0.0.1", dashboard_address="127.0.0.1:0",
-                                 silence_logs=50) as cluster,  # fmt: skip
-        distributed.Client(cluster) as c,
-    ):
+    with _local_cluster() as cluster, distributed.Client(cluster) as c:
         c.wait_for_workers(2, timeout=60)
         pids = c.run(os.getpid)
 
@@ -115,9 +117,7 @@ def test_a_pass_failing_on_every_worker_is_reported_in_one_line(
 
     # In-process workers (threads of this process) that see other luxel sources.
     monkeypatch.setattr(worker, "_sources", lambda: "0123456789abcdef")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                                  dashboard_address="127.0.0.1:0",
-                                  silence_logs=50) as cluster:  # fmt: skip
+    with _local_cluster(processes=False) as cluster:
         with pytest.raises(LuxelError, match=r"pass \d+ failed on worker .* another "
                            r"version .* \(and 1 other workers\)"):  # fmt: skip
             luxel.render(luxel.load(), scheduler=cluster.scheduler_address, **KW)
