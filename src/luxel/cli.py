@@ -727,7 +727,8 @@ def _render(args: argparse.Namespace) -> int:
     m = image.metadata
     if not args.quiet:
         cluster = m.get("distributed")
-        on = f" on {cluster['workers']} workers" if cluster else ""
+        n = cluster["workers"] if cluster else 0
+        on = f" on {n} worker{'s' if n > 1 else ''}" if cluster else ""
         console.print(
             f"{m['integrator']}, {m['spp']} spp, {image.width}x{image.height}{on} in "
             f"{m['time']:.2f} s ({m['samples_per_second'] / 1e6:.2f} M samples/s) -> "

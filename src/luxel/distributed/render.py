@@ -69,7 +69,14 @@ class _Shipper:
 
     def ensure(self, addresses: list[str] | None = None) -> None:
         """Send the job to those of ``addresses`` (default: all workers) lacking it."""
-        have = self.client.run(holds, self.digest, workers=addresses)
+        try:
+            have = self.client.run(holds, self.digest, workers=addresses)
+        except Exception as err:  # e.g. a worker without luxel: one line, not a trace
+            text = " ".join(str(err).split())
+            raise LuxelError(
+                f"a Dask worker cannot run luxel ({type(err).__name__}: {text}); "
+                "install the client's luxel with its [distributed] extra on every worker"
+            ) from None
         missing = [a for a, ok in have.items() if not ok]
         if not missing:
             return

@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import signal
 
+import numpy as np
 import pytest
 
 import luxel
@@ -129,9 +130,32 @@ def test_a_pass_failing_on_every_worker_is_reported_in_one_line(
     assert not (tmp_path / "no.exr").exists()
 
 
-def test_bad_cluster_arguments_are_refused():
+def test_bad_cluster_arguments_are_refused(monkeypatch):
+    from luxel.distributed import cluster
+
     scene = luxel.load()
+    monkeypatch.setattr(cluster, "CONNECT_TIMEOUT", 0.5)
+    with pytest.raises(LuxelError, match="cannot reach the Dask scheduler"):
+        luxel.render(scene, scheduler="tcp://127.0.0.1:9", **KW)
     with pytest.raises(LuxelError, match="not both"):
         luxel.render(scene, workers=2, scheduler="tcp://127.0.0.1:1", **KW)
     with pytest.raises(LuxelError, match="tiles"):
         luxel.render(scene, tiles=2, **KW)
+
+
+def test_cli_workers_with_preview_and_checkpoint(tmp_path):
+    import subprocess
+    import sys
+
+    from luxel.io.images import read_image
+
+    args = ["render", "--workers", "2", "--spp", "16", "--resolution", "16x16",
+            "--seed", "4", "-q", "--preview", "p.png", "--checkpoint", "c.npz",
+            "-o", "out.exr"]  # fmt: skip
+    done = subprocess.run([sys.executable, "-m", "luxel", *args], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    alone = luxel.render(luxel.load(), spp=16, resolution=(16, 16), seed=4)
+    assert np.array_equal(read_image(tmp_path / "out.exr"), alone.pixels)
+    assert load_checkpoint(tmp_path / "c.npz").done == 16
+    assert read_image(tmp_path / "p.png").shape == (16, 16, 3)
