@@ -93,18 +93,21 @@ def model(
     passes = math.ceil(spp / pass_spp)
     tasks = passes * tiles
     task_s = pixels * pass_spp * sample_s / tiles
+    task_bytes = pixels * 32 / tiles  # sums (3 x float64) and weights (float64)
     bounds = {
-        # Every worker busy, in waves of `workers` tasks (a wave can be partly empty).
-        "compute": math.ceil(tasks / workers) * task_s,
-        # Every pass's sums and weights through the client's link, one after another,
-        # and added to the film there.
-        "client link": tasks * (pixels * 32 / tiles) / link + passes * merge_s,
+        # Every worker busy, in waves of `workers` tasks (the last wave can be partly
+        # empty); then the last result crosses the client's link and is merged.
+        "compute": math.ceil(tasks / workers) * task_s + task_bytes / link + merge_s,
+        # From the first result on, every pass's sums and weights cross the client's
+        # link one after another and are added to the film there.
+        "client link": task_s + tasks * task_bytes / link + passes * merge_s,
         "scheduler": tasks * TASK_OVERHEAD_S,
     }
     bound = max(bounds, key=bounds.get)
-    # The job goes to every worker from the client once (scatter), before any pass.
-    send = workers * scene_bytes / link
-    return bounds[bound] + send + task_s, bound
+    # The job crosses the client's link once (scatter), then Dask replicates it from
+    # worker to worker, doubling the holders each round.
+    send = scene_bytes / link * (1 + math.ceil(math.log2(max(workers, 2))))
+    return bounds[bound] + send, bound
 
 
 def main() -> None:
