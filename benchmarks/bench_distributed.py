@@ -7,8 +7,8 @@ Prints:
   threads and 2 workers x 1 thread, each render checked bitwise against the
   single-process image; the scaling efficiency of 2 workers over 1 (same threads per
   worker) and over the single process;
-* the bytes sent: the job (scene) once per worker, the arguments of a task, and the
-  result of a pass;
+* the bytes sent: the scene's arrays once per worker, the template that travels with
+  each task, and the result of a pass;
 * a model of a 1080p frame at 4096 spp on 10, 100 and 1000 workers of this machine's
   kind (2 cores each), from the measured time per sample of one worker, the measured
   client merge time of a 1080p pass and the result bytes of a pass, for two client
@@ -27,13 +27,11 @@ from __future__ import annotations
 
 import argparse
 import math
-import pickle
 import time
 
 import numpy as np
 
 import luxel
-from luxel.distributed.worker import run_pass
 
 #: Dask's scheduler overhead per task (its documentation: "about 1 ms" of scheduler
 #: time per task, more with many workers); the model uses it as the task-rate bound.
@@ -144,8 +142,9 @@ def main() -> None:
     print(f"1 worker x 2 threads over the single process: {rates[1, 2] / base:.2f}")
 
     d = info[2, 1]
-    args_bytes = len(pickle.dumps((run_pass, "0" * 64, 0, (0, n), 1), protocol=5))
-    print(f"bytes to each worker: the job {d['scene_bytes']} once, {args_bytes} per task")
+    arrays = d["scene_bytes"] - d["task_bytes"]
+    print(f"bytes to each worker: the scene's arrays {arrays} once, the template "
+          f"{d['task_bytes']} with each task")  # fmt: skip
     per_pass = d["result_bytes"] // d["tasks"]
     print(f"bytes back per pass: {per_pass} ({n}x{n}: 32 per pixel)")
 
@@ -171,6 +170,8 @@ def main() -> None:
                 )  # fmt: skip
                 row.append(f"{workers}: {t:7.0f} s ({bound})")
             print(f"{link_name}, passes of {pass_spp}, {tiles} tiles: " + "; ".join(row))
+        big = 100e6 / link * (1 + math.ceil(math.log2(1000)))
+        print(f"{link_name}: a 100 MB scene reaches 1000 workers in {big:.0f} s")
 
 
 if __name__ == "__main__":

@@ -18,7 +18,6 @@ Faults
 
 from __future__ import annotations
 
-import hashlib
 import pickle
 import time
 import uuid
@@ -31,61 +30,58 @@ from luxel.distributed.merge import PassMerger, PassResult, tile_rows
 from luxel.distributed.worker import (
     PassFailed,
     SceneMissing,
-    _sources,
-    holds,
     install,
+    lacking,
     run_pass,
+    split,
 )
 from luxel.errors import LuxelError
-from luxel.film.checkpoint import _digest
 from luxel.renderer import Film, RenderJob
+from luxel.util.jit import _source_digest
 
-__all__ = ["render_on_cluster", "job_digest", "MAX_TRIES"]
+__all__ = ["render_on_cluster", "MAX_TRIES"]
 
 #: Distinct workers a failing task is tried on before the render gives up.
 MAX_TRIES = 3
 
 
-def job_digest(job: RenderJob) -> str:
-    """SHA-256 of the job's content (every array of the scene, the aux arrays, the
-    settings) and of the luxel sources: equal digests render equal bits."""
-    h = hashlib.sha256(_sources().encode())
-    for name in job.__dataclass_fields__:
-        h.update(name.encode())
-        _digest(getattr(job, name), h)
-    return h.hexdigest()
-
-
 class _Shipper:
-    """Sends the job to workers that lack it, once each (module docstring)."""
+    """Sends each worker the arrays of the job it lacks, once (:mod:`.worker`)."""
 
-    def __init__(self, client: Any, job: RenderJob, digest: str) -> None:
+    def __init__(self, client: Any, job: RenderJob) -> None:
         self.client = client
-        self.job = job
-        self.digest = digest
-        self.key = f"luxel-job-{digest[:32]}"
-        self.bytes = len(pickle.dumps(job, protocol=5))
-        self.sent: list[str] = []  # worker addresses, one entry per send
+        self.template, self.blobs = split(job, _source_digest())
+        self.template_bytes = len(pickle.dumps(self.template, protocol=5))
+        arrays = sum(a.nbytes for a in self.blobs.values())
+        self.scene_bytes = self.template_bytes + arrays
+        self.sent_to: set[str] = set()  # workers sent anything
+        self.sent_bytes = 0  # array bytes, all workers together
 
     def ensure(self, addresses: list[str] | None = None) -> None:
-        """Send the job to those of ``addresses`` (default: all workers) lacking it."""
+        """Send the workers ``addresses`` (default: all) the arrays they lack."""
         try:
-            have = self.client.run(holds, self.digest, workers=addresses)
+            lack = self.client.run(lacking, list(self.blobs), workers=addresses)
         except Exception as err:  # e.g. a worker without luxel: one line, not a trace
             text = " ".join(str(err).split())
             raise LuxelError(
                 f"a Dask worker cannot run luxel ({type(err).__name__}: {text}); "
                 "install the client's luxel with its [distributed] extra on every worker"
             ) from None
-        missing = [a for a, ok in have.items() if not ok]
-        if not missing:
-            return
-        futures = self.client.scatter({self.key: self.job}, workers=missing,
-                                      broadcast=True, hash=False)  # fmt: skip
-        self.client.run(install, self.key, self.digest, _sources(), workers=missing)
-        # The workers keep their own copies (worker._JOBS); Dask's may go.
-        del futures
-        self.sent += missing
+        # Workers that lack the same arrays (usually all of them) get them together.
+        groups: dict[tuple[str, ...], list[str]] = {}
+        for address, digests in lack.items():
+            if digests:
+                groups.setdefault(tuple(sorted(digests)), []).append(address)
+        for digests, workers in groups.items():
+            keys = {f"luxel-array-{d[:32]}": d for d in digests}
+            # To one of them, then copied worker to worker (Dask's replicate).
+            futures = self.client.scatter({k: self.blobs[d] for k, d in keys.items()},
+                                          workers=workers, broadcast=True,
+                                          hash=False)  # fmt: skip
+            self.client.run(install, keys, workers=workers)
+            del futures  # the workers keep their own copies (worker._STORE)
+            self.sent_to.update(workers)
+            self.sent_bytes += len(workers) * sum(self.blobs[d].nbytes for d in digests)
 
 
 def render_on_cluster(
@@ -107,8 +103,10 @@ def render_on_cluster(
     Returns
     -------
     dict
-        What the cluster did: ``workers`` (at the start), ``scene_bytes`` (the
-        pickled job), ``scene_sends`` (workers sent it), ``tasks``, ``reruns``
+        What the cluster did: ``workers`` (at the start), ``scene_bytes`` (the job:
+        its arrays and its template), ``task_bytes`` (the template, sent with every
+        task), ``scene_sends`` (workers sent arrays), ``sent_bytes`` (array bytes sent,
+        all workers together), ``tasks``, ``reruns``
         (tasks submitted again after a failure or a missing scene; re-runs of a dead
         worker's tasks are Dask's and not counted), ``result_bytes`` (arrays sent
         back), ``task_seconds`` (kernel time, summed over tasks), ``passes_by``
@@ -137,8 +135,7 @@ def _run(
     from distributed.scheduler import KilledWorker
 
     t_start = time.perf_counter()
-    digest = job_digest(job)
-    shipper = _Shipper(client, job, digest)
+    shipper = _Shipper(client, job)
     shipper.ensure()
     rows = tile_rows(job.film_shape()[0], tiles)
     film = current()
@@ -147,8 +144,10 @@ def _run(
     todo = deque((k, t) for k in range(merger.next, job.passes) for t in range(len(rows)))
     info: dict[str, Any] = {
         "workers": len(client.scheduler_info()["workers"]),
-        "scene_bytes": shipper.bytes,
+        "scene_bytes": shipper.scene_bytes,
+        "task_bytes": shipper.template_bytes,
         "scene_sends": 0,
+        "sent_bytes": 0,
         "tasks": 0,
         "reruns": 0,
         "result_bytes": 0,
@@ -163,7 +162,7 @@ def _run(
     def submit(k: int, t: int, only: list[str] | None = None) -> None:
         where = {} if only is None else {"workers": only, "allow_other_workers": False}
         future = client.submit(
-            run_pass, digest, k, rows[t], threads,
+            run_pass, shipper.template, k, rows[t], threads,
             key=f"luxel-pass-{k}-{t}-{uuid.uuid4().hex[:8]}", pure=False,
             priority=-k, **where,
         )  # fmt: skip
@@ -230,6 +229,7 @@ def _run(
     finally:
         for future in inflight:
             future.cancel()
-        info["scene_sends"] = len(shipper.sent)
+        info["scene_sends"] = len(shipper.sent_to)
+        info["sent_bytes"] = shipper.sent_bytes
         info["seconds"] = time.perf_counter() - t_start
     return info

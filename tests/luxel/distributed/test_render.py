@@ -54,9 +54,17 @@ def test_cluster_render_is_bitwise_and_sends_the_scene_once_per_worker(client, e
         assert image.pixels.tobytes() == expect.tobytes()
         info = image.metadata["distributed"]
         assert info["tasks"] == 3 * tiles  # 24 spp in passes of 8
-        # Sent to both workers for the first render, to none for the second.
+        # The scene's arrays went to both workers for the first render, to none for
+        # the second; tasks carry only the small template.
         assert info["scene_sends"] == (2 if tiles == 1 else 0)
+        assert info["sent_bytes"] == (2 * info["scene_bytes"] - 2 * info["task_bytes"]
+                                      if tiles == 1 else 0)  # fmt: skip
     assert image.metadata["spp"] == 24
+    # Another image of the same scene (resolution, spp, seed): nothing to send.
+    other = luxel.render(scene, scheduler=client, spp=8, resolution=(16, 12), seed=3)
+    assert other.metadata["distributed"]["scene_sends"] == 0
+    assert other.pixels.tobytes() == luxel.render(scene, spp=8, resolution=(16, 12),
+                                                  seed=3).pixels.tobytes()  # fmt: skip
 
 
 def test_checkpoint_and_resume_on_a_cluster(client, expect, tmp_path):
