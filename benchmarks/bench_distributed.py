@@ -2,7 +2,8 @@
 
 Prints:
 
-* samples/s of a ``path`` render of the Cornell box (default 256x256, 64 spp, passes of
+* samples/s and CPU time per sample (the client with its scheduler, and the workers) of a
+  ``path`` render of the Cornell box (default 256x256, 64 spp, passes of
   8) in one process, and on a local Dask cluster of 1 worker x 1 thread, 1 worker x 2
   threads and 2 workers x 1 thread, each render checked bitwise against the
   single-process image; the scaling efficiency of 2 workers over 1 (same threads per
@@ -57,9 +58,11 @@ def cluster_rate(scene, kw: dict, workers: int, threads: int, expect: np.ndarray
         # Send the job and load the kernels on every worker.
         luxel.render(scene, scheduler=client, threads=threads,
                      **{**kw, "spp": kw["pass_spp"] * workers})  # fmt: skip
+        cpu0 = time.process_time() + sum(client.run(time.process_time).values())
         image = luxel.render(scene, scheduler=client, threads=threads, **kw)
+        cpu = time.process_time() + sum(client.run(time.process_time).values()) - cpu0
     same = image.pixels.tobytes() == expect.tobytes()
-    return image.metadata, started, same
+    return image.metadata, started, same, cpu
 
 
 def merge_seconds(width: int, height: int) -> float:
@@ -119,14 +122,20 @@ def main() -> None:
     kw = dict(spp=args.spp, resolution=(n, n), seed=1, integrator="path",
               pass_spp=args.pass_spp)  # fmt: skip
     luxel.render(scene, **{**kw, "spp": args.pass_spp})  # compile / load the kernel
+    cpu0 = time.process_time()
     single = luxel.render(scene, threads=2, **kw)
+    samples = n * n * args.spp
+    base_cpu = (time.process_time() - cpu0) / samples
     base = single.metadata["samples_per_second"]
     print(f"{n}x{n}, {args.spp} spp, path, passes of {args.pass_spp} spp")
-    print(f"single process, 2 threads: {base / 1e6:.3f} M samples/s")
+    print(f"single process, 2 threads: {base / 1e6:.3f} M samples/s, "
+          f"{base_cpu * 1e6:.2f} CPU-us per sample")  # fmt: skip
     rates = {}
+    cpus = {}
     info = {}
     for workers, threads in ((1, 1), (1, 2), (2, 1)):
-        meta, started, same = cluster_rate(scene, kw, workers, threads, single.pixels)
+        meta, started, same, cpu = cluster_rate(scene, kw, workers, threads,
+                                                single.pixels)  # fmt: skip
         rate = meta["samples_per_second"]
         rates[workers, threads] = rate
         info[workers, threads] = meta["distributed"]
@@ -134,12 +143,18 @@ def main() -> None:
         print(
             f"{workers} worker(s) x {threads} thread(s): {rate / 1e6:.3f} M samples/s "
             f"(cluster start {started:.1f} s, kernel {d['task_seconds'] / d['tasks']:.3f}"
-            f" s per task, bitwise equal: {same})"
+            f" s per task, {cpu / samples * 1e6:.2f} CPU-us per sample, all processes; "
+            f"bitwise equal: {same})"
         )
+        cpus[workers, threads] = cpu / samples
     eff = rates[2, 1] / (2 * rates[1, 1])
     print(f"efficiency, 2 workers x 1 thread over 2 x (1 worker x 1 thread): {eff:.2f}")
     print(f"2 workers x 1 thread over the single process: {rates[2, 1] / base:.2f}")
     print(f"1 worker x 2 threads over the single process: {rates[1, 2] / base:.2f}")
+    # CPU per sample does not depend on what else the machine runs: the cluster's cost.
+    print(f"CPU efficiency (single-process CPU per sample / the cluster's), 2 workers x "
+          f"1 thread: {base_cpu / cpus[2, 1]:.2f}; 1 worker x 2 threads: "
+          f"{base_cpu / cpus[1, 2]:.2f}")  # fmt: skip
 
     d = info[2, 1]
     arrays = d["scene_bytes"] - d["task_bytes"]
