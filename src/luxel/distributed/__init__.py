@@ -17,11 +17,12 @@ module                          what
 :mod:`~.render`                 the task loop: submission, retries, progress
 ==============================  ======================================================
 
-What is shared with the workers: the whole :class:`~luxel.renderer.RenderJob`, i.e.
-the compiled scene's arrays (meshes, textures, lights, BVH), the integrator's option
-row and, for an integrator with a pre-pass (``irradiance_cache``), the arrays that
-``prepare`` built once on the client (the cache's records, as Radiance shares its
-ambient file). Workers never run ``prepare`` and never read ``--cache-file``.
+What is shared with the workers: the :class:`~luxel.renderer.RenderJob`, i.e. the
+compiled scene's arrays (meshes, textures, lights, BVH; each large array by its SHA-256,
+sent once per worker and kept there for later renders), the integrator's option row and,
+for an integrator with a pre-pass (``irradiance_cache``), the arrays that ``prepare``
+built once on the client (the cache's records, as Radiance shares its ambient file).
+Workers never run ``prepare`` and never read ``--cache-file``.
 Checkpoints, previews and progress are the client's (:func:`luxel.render`).
 
 The ``distributed`` package is imported only when a cluster render starts.
