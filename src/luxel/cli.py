@@ -282,9 +282,11 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     from luxel.raster import command as raster_command
     from luxel.textures import bake
+    from luxel.textures import compare as compare_bump
 
     bake.add_parser(sub)._sub = "bake"  # type: ignore[attr-defined]
     raster_command.add_parser(sub)._sub = "raster"  # type: ignore[attr-defined]
+    compare_bump.add_parser(sub)._sub = "compare-bump"  # type: ignore[attr-defined]
     w = sub.add_parser(
         "view",
         help="open SCENE in the interactive viewer (or run it headless from a script)",
@@ -869,6 +871,10 @@ def main(argv: list[str] | None = None) -> int:
             from luxel.raster import command as raster_command
 
             return raster_command.run(args)
+        if args.command == "compare-bump":
+            from luxel.textures import compare as compare_bump
+
+            return compare_bump.run(args)
 
         return _info(args)
     except LuxelError as err:
