@@ -138,9 +138,13 @@ def bicubic(
     h = np.ascontiguousarray(heights, np.float32)
     out = np.empty((tu.size, 3))
     _bicubic_samples(
-        h.ravel(), h.shape[1], h.shape[0], np.ravel(tu).astype(np.float64),
-        np.ravel(tv).astype(np.float64), out,
-    )  # fmt: skip
+        h.ravel(),
+        h.shape[1],
+        h.shape[0],
+        np.ravel(tu).astype(np.float64),
+        np.ravel(tv).astype(np.float64),
+        out,
+    )
     return out
 
 
@@ -343,15 +347,21 @@ def _make_view(
         hit = (disc > 0) & (t > 0)
         p = _unit(eye + t[..., None] * dirs)
         phi = np.arctan2(p[..., 0], p[..., 2])
-        uv = np.stack([(phi + math.pi) / (2 * math.pi), np.arcsin(p[..., 1].clip(-1, 1))
-                       / math.pi + 0.5], -1)  # fmt: skip
+        uv = np.stack(
+            [
+                (phi + math.pi) / (2 * math.pi),
+                np.arcsin(p[..., 1].clip(-1, 1)) / math.pi + 0.5,
+            ],
+            -1,
+        )
     # Light: 60 degrees from the normal, in the plane of the normal and the camera's x.
     right = np.cross(-back, up)
     right /= np.linalg.norm(right)
     a = math.radians(LIGHT_ANGLE)
     to_light = math.cos(a) * normal + math.sin(a) * right
-    return View(surface, distance, eye, look, up, texel * SCALE_TEXELS,
-                hit, uv, -to_light)  # fmt: skip
+    return View(
+        surface, distance, eye, look, up, texel * SCALE_TEXELS, hit, uv, -to_light
+    )
 
 
 # ---- Scenes ----------------------------------------------------------------------------
@@ -445,8 +455,9 @@ def _flip(ref: NDArray, test: NDArray) -> float | None:
 def _heat(angle: NDArray, mask: NDArray, top: float = 10.0) -> NDArray[np.float32]:
     """Angle in degrees as black -> red -> yellow -> white over [0, top]."""
     t = np.clip(angle / top, 0.0, 1.0)
-    rgb = np.stack([np.clip(3 * t, 0, 1), np.clip(3 * t - 1, 0, 1),
-                    np.clip(3 * t - 2, 0, 1)], -1)  # fmt: skip
+    rgb = np.stack(
+        [np.clip(3 * t, 0, 1), np.clip(3 * t - 1, 0, 1), np.clip(3 * t - 2, 0, 1)], -1
+    )
     rgb[~mask] = 0.15
     return rgb.astype(np.float32)
 
@@ -524,7 +535,9 @@ def compare(
     try:
         outdir.mkdir(parents=True, exist_ok=True)
     except OSError as err:
-        raise LuxelError(f"cannot create the output folder ({err.strerror})", file=out)
+        raise LuxelError(
+            f"cannot create the output folder ({err.strerror})", file=out
+        ) from None
     say = progress or (lambda _msg: None)
     ctx, info = create_context()
     rows: list[dict[str, Any]] = []
@@ -542,24 +555,34 @@ def compare(
                     view = _make_view(surface, dname, hmap, resolution)
                     ref = np.zeros((*view.hit.shape, 3))
                     ref[view.hit] = reference_normals(
-                        surface, hmap, view.scale, rep, view.uv[view.hit][:, 0],
+                        surface,
+                        hmap,
+                        view.scale,
+                        rep,
+                        view.uv[view.hit][:, 0],
                         view.uv[view.hit][:, 1],
-                    )  # fmt: skip
+                    )
                     to_light = -view.light_dir
-                    ref_shaded = KD / math.pi * IRRADIANCE * np.clip(ref @ to_light, 0, None)
+                    ref_shaded = (
+                        KD / math.pi * IRRADIANCE * np.clip(ref @ to_light, 0, None)
+                    )
                     ref_img = np.repeat(ref_shaded[..., None], 3, -1)
                     # Real geometry over the uvs in view (with a margin for parallax).
                     uvh = view.uv[view.hit]
                     marg = 8.0 / (np.array(rep) * np.array(hmap.shape[::-1]))
-                    box = (max(0.0, uvh[:, 0].min() - marg[0]),
-                           min(1.0, uvh[:, 0].max() + marg[0]),
-                           max(0.0, uvh[:, 1].min() - marg[1]),
-                           min(1.0, uvh[:, 1].max() + marg[1]))  # fmt: skip
+                    box = (
+                        max(0.0, uvh[:, 0].min() - marg[0]),
+                        min(1.0, uvh[:, 0].max() + marg[0]),
+                        max(0.0, uvh[:, 1].min() - marg[1]),
+                        min(1.0, uvh[:, 1].max() + marg[1]),
+                    )
                     dmesh, dens = displaced_mesh(surface, hmap, view.scale, rep, box)
                     dres = render_raster(
-                        _scene(view, resolution, dmesh, None), output="normal",
-                        ctx=ctx, info=info,
-                    )  # fmt: skip
+                        _scene(view, resolution, dmesh, None),
+                        output="normal",
+                        ctx=ctx,
+                        info=info,
+                    )
                     dmask = view.hit & dres.coverage
                     dang = _angles(dres.pixels, ref)
                     vinfo = {
@@ -578,8 +601,10 @@ def compare(
                         },
                     }
                     views_out.append(vinfo)
-                    say(f"{hname}/{surface}/{dname}: displaced mesh "
-                        f"{vinfo['displaced_mesh']['mean_deg']:.2f} deg mean")  # fmt: skip
+                    say(
+                        f"{hname}/{surface}/{dname}: displaced mesh "
+                        f"{vinfo['displaced_mesh']['mean_deg']:.2f} deg mean"
+                    )
                     cells = grid_rows.setdefault("reference", [])
                     cells += [ref_img, _heat(dang, dmask)]
                     for method in methods:
@@ -593,7 +618,9 @@ def compare(
                             scene, spp=1, integrator="normal", options={"raw": True}
                         ).pixels
                         ptimg = luxel.render(scene, spp=spp, integrator="direct")
-                        mask = view.hit & rn.coverage & (np.linalg.norm(pt, axis=-1) > 0.5)
+                        mask = (
+                            view.hit & rn.coverage & (np.linalg.norm(pt, axis=-1) > 0.5)
+                        )
                         ra = _angles(rn.pixels, ref)
                         pa = _angles(pt, ref)
                         x = rs.pixels[mask].astype(np.float64)
@@ -625,11 +652,13 @@ def compare(
                             "texture_bytes": _texture_bytes(method, hmap),
                         }
                         rows.append(row)
-                        say(f"  {method}: raster {row['raster']['mean_deg']:.2f} / "
+                        say(
+                            f"  {method}: raster {row['raster']['mean_deg']:.2f} / "
                             f"{row['raster']['p95_deg']:.2f} deg, path tracer "
                             f"{row['path_tracer']['mean_deg']:.2f}, "
                             f"{row['raster_ms_per_frame']:.1f} ms/frame, "
-                            f"{row['path_tracer_ns_per_sample']:.0f} ns/sample")  # fmt: skip
+                            f"{row['path_tracer_ns_per_sample']:.0f} ns/sample"
+                        )
                         cells = grid_rows.setdefault(method, [])
                         cells += [rs.pixels, _heat(ra, mask)]
                 grid = _grid_image(grid_rows)
@@ -744,25 +773,68 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "shaded-image error, time and memory. Writes DIR/report.json, DIR/report.md "
         "and DIR/grid-*.png. See docs/derivative-maps.md.",
     )
-    c.add_argument("-o", "--output", required=True, metavar="DIR",
-                   help="folder for report.json, report.md and the PNG grids")  # fmt: skip
-    c.add_argument("--heights", type=_names(HEIGHTS), default=None, metavar="A,B",
-                   help=f"height maps (default all: {', '.join(HEIGHTS)})")  # fmt: skip
-    c.add_argument("--surfaces", type=_names(SURFACES), default=None, metavar="A,B",
-                   help=f"surfaces (default all: {', '.join(SURFACES)})")  # fmt: skip
-    c.add_argument("--methods", type=_names(METHODS), default=None, metavar="A,B",
-                   help=f"methods (default all: {', '.join(METHODS)})")  # fmt: skip
-    c.add_argument("--distances", type=_names(DISTANCES), default=None, metavar="A,B",
-                   help=f"viewing distances (default all: {', '.join(DISTANCES)})")  # fmt: skip
-    c.add_argument("--resolution", type=_resolution, default=(256, 192), metavar="WxH",
-                   help="image size (default 256x192)")  # fmt: skip
-    c.add_argument("--frames", type=_positive, default=5, metavar="N",
-                   help="raster frames per timing; median of frames 2..N (default 5)")  # fmt: skip
-    c.add_argument("--spp", type=_positive, default=4, metavar="N",
-                   help="path-tracer samples per pixel of the timed direct render "
-                   "(default 4)")  # fmt: skip
-    c.add_argument("--assets", default=None, metavar="DIR",
-                   help="folder holding the height maps (default ../shared/assets)")  # fmt: skip
+    c.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        metavar="DIR",
+        help="folder for report.json, report.md and the PNG grids",
+    )
+    c.add_argument(
+        "--heights",
+        type=_names(HEIGHTS),
+        default=None,
+        metavar="A,B",
+        help=f"height maps (default all: {', '.join(HEIGHTS)})",
+    )
+    c.add_argument(
+        "--surfaces",
+        type=_names(SURFACES),
+        default=None,
+        metavar="A,B",
+        help=f"surfaces (default all: {', '.join(SURFACES)})",
+    )
+    c.add_argument(
+        "--methods",
+        type=_names(METHODS),
+        default=None,
+        metavar="A,B",
+        help=f"methods (default all: {', '.join(METHODS)})",
+    )
+    c.add_argument(
+        "--distances",
+        type=_names(DISTANCES),
+        default=None,
+        metavar="A,B",
+        help=f"viewing distances (default all: {', '.join(DISTANCES)})",
+    )
+    c.add_argument(
+        "--resolution",
+        type=_resolution,
+        default=(256, 192),
+        metavar="WxH",
+        help="image size (default 256x192)",
+    )
+    c.add_argument(
+        "--frames",
+        type=_positive,
+        default=5,
+        metavar="N",
+        help="raster frames per timing; median of frames 2..N (default 5)",
+    )
+    c.add_argument(
+        "--spp",
+        type=_positive,
+        default=4,
+        metavar="N",
+        help="path-tracer samples per pixel of the timed direct render (default 4)",
+    )
+    c.add_argument(
+        "--assets",
+        default=None,
+        metavar="DIR",
+        help="folder holding the height maps (default ../shared/assets)",
+    )
     c.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
     return c
 
@@ -783,7 +855,8 @@ def run(args: argparse.Namespace) -> int:
         assets=args.assets,
         progress=None if args.quiet else (lambda m: print(m, file=sys.stderr)),
     )
-    print(f"wrote {Path(args.output) / 'report.md'} ({len(report['rows'])} rows, "
-          f"{report['seconds']:.0f} s)")  # fmt: skip
+    print(
+        f"wrote {Path(args.output) / 'report.md'} ({len(report['rows'])} rows, "
+        f"{report['seconds']:.0f} s)"
+    )
     return 0
-
