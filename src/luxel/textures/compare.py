@@ -741,6 +741,15 @@ def markdown(report: dict[str, Any]) -> str:
             f"| {v['height']} | {v['surface']} | {v['distance']} | {d['vertices']} | "
             f"{d['vertices_per_texel']:.2f} | {d['mean_deg']:.2f} / {d['p95_deg']:.2f} |"
         )
+    lines += [
+        "",
+        "Grids (" + ", ".join(report["grids"]) + "): one row per method after the "
+        "reference row (closed-form shading, and the displaced mesh's normal error); "
+        "per distance ("
+        + ", ".join(dict.fromkeys(v["distance"] for v in report["views"]))
+        + ") the raster's shaded image and its normal-error heat "
+        "map (black 0, red, yellow, white 10 degrees or more; grey: not compared).",
+    ]
     return "\n".join(lines) + "\n"
 
 
