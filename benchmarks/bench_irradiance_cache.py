@@ -3,6 +3,9 @@ cache's refinements.
 
 Measures, against a converged ``path`` reference (cached in ``--out``):
 
+Times are CPU seconds of this process (all render threads together; ``timed``), which
+the other jobs of a shared machine disturb far less than wall time.
+
 * **Cornell box, full and indirect only** (``min_depth = 3`` in both integrators): the
   relMSE and HDR-FLIP of ``path`` at growing sample counts and of ``irradiance_cache``
   (pre-pass included in its time), and the time ``path`` needs to reach each cache
@@ -59,9 +62,12 @@ def flip(x: np.ndarray, ref: np.ndarray) -> float | None:
 
 
 def timed(scene, **kw) -> tuple[luxel.Image, float]:
-    t0 = time.perf_counter()
+    """The image and the CPU seconds the render took (all threads of this process):
+    on a machine shared with other jobs, wall time measures their load as much as
+    ours, while CPU time is what the render itself consumed."""
+    t0 = time.process_time()
     image = luxel.render(scene, **kw)
-    return image, time.perf_counter() - t0
+    return image, time.process_time() - t0
 
 
 def tonemap(x: np.ndarray) -> np.ndarray:
@@ -246,14 +252,15 @@ def markdown(results: dict) -> str:
         lines += [
             f"#### {name} (reference noise {r['ref_noise']:.6f} subtracted)",
             "",
-            "| path spp | time (s) | relMSE | FLIP |",
+            "| path spp | CPU (s) | relMSE | FLIP |",
             "|---:|---:|---:|---:|",
         ]
         for p in r["path"]:
             lines.append(f"| {p['spp']} | {p['time']:.2f} | {f(p['relmse'])} | "
                          f"{f(p['flip'], '{:.4f}')} |")  # fmt: skip
-        lines += ["", "| irradiance_cache | spp | records | rays/record | pre-pass (s) | "
-                  "total (s) | relMSE | FLIP | path needs (s) | factor | mean / ref |",
+        lines += ["", "| irradiance_cache | spp | records | rays/record | pre-pass wall "
+                  "(s) | CPU (s) | relMSE | FLIP | path needs CPU (s) | factor | "
+                  "mean / ref |",
                   "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]  # fmt: skip
         for c in r["irradiance_cache"]:
             mean = " / ".join(f"{m:.3f}" for m in c["mean_ratio"])
@@ -265,7 +272,8 @@ def markdown(results: dict) -> str:
             )
         if "equal_time" in r:
             e = r["equal_time"]
-            lines += ["", f"Equal time ({e['seconds']:.2f} s): path {e['path_spp']} spp "
+            lines += ["", f"Equal time ({e['seconds']:.2f} CPU s): path {e['path_spp']} "
+                      "spp "
                       f"relMSE {e['path_relmse']:.5f} FLIP {f(e['path_flip'], '{:.4f}')}"
                       f"; irradiance_cache 16 spp relMSE {e['ic_relmse']:.5f} FLIP "
                       f"{f(e['ic_flip'], '{:.4f}')}."]  # fmt: skip
@@ -275,7 +283,7 @@ def markdown(results: dict) -> str:
         if key not in results:
             continue
         lines += [
-            f"| {title} | records | records/lookup | pre-pass (s) | total (s) | "
+            f"| {title} | records | records/lookup | pre-pass wall (s) | CPU (s) | "
             "relMSE | FLIP |",
             "|---|---:|---:|---:|---:|---:|---:|",
         ]
