@@ -355,7 +355,11 @@ def _make_view(
             -1,
         )
     # Light: 60 degrees from the normal, in the plane of the normal and the camera's x.
+    # The camera's x is not perpendicular to the normal on the sphere: orthogonalise,
+    # or the light is not unit length (the scene normalises it; the reference did not,
+    # which made every sphere shading 1.25x too dark in the reference).
     right = np.cross(-back, up)
+    right = right - (right @ normal) * normal
     right /= np.linalg.norm(right)
     a = math.radians(LIGHT_ANGLE)
     to_light = math.cos(a) * normal + math.sin(a) * right
