@@ -13,6 +13,8 @@ import sys
 from pathlib import Path
 from typing import Any, NoReturn
 
+from luxel.argtypes import int_pair, positive_float, positive_int, resolution
+
 __all__ = ["main"]
 
 EXIT_BAD_INPUT = 2
@@ -30,21 +32,6 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_BAD_INPUT)
 
 
-def _int_pair(text: str, sep: str, what: str) -> tuple[int, int]:
-    try:
-        a, b = (int(v) for v in text.lower().split(sep))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
-    return a, b
-
-
-def _resolution(text: str) -> tuple[int, int]:
-    w, h = _int_pair(text, "x", "WIDTHxHEIGHT (e.g. 512x512)")
-    if w <= 0 or h <= 0:
-        raise argparse.ArgumentTypeError(f"resolution must be positive, got {text!r}")
-    return w, h
-
-
 def _crop(text: str) -> tuple[int, int, int, int]:
     try:
         x0, y0, x1, y1 = (int(v) for v in text.split(","))
@@ -54,27 +41,7 @@ def _crop(text: str) -> tuple[int, int, int, int]:
 
 
 def _pixel(text: str) -> tuple[int, int]:
-    return _int_pair(text, ",", "x,y")
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be positive, got {value}")
-    return value
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
-    return value
+    return int_pair(text, ",", "x,y")
 
 
 def _option(text: str) -> tuple[str, Any]:
@@ -136,7 +103,7 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--spp",
-        type=_positive_int,
+        type=positive_int,
         default=None,
         help="samples per pixel; default: the scene's (with --time-limit: the most "
         "to take, default unlimited)",
@@ -162,7 +129,7 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--resolution",
-        type=_resolution,
+        type=resolution,
         default=None,
         metavar="WxH",
         help="image size, e.g. 512x512; default: the scene's",
@@ -176,7 +143,7 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--threads",
-        type=_positive_int,
+        type=positive_int,
         default=None,
         help="worker threads; default: all cores",
     )
@@ -196,7 +163,7 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--time-limit",
-        type=_positive_float,
+        type=positive_float,
         default=None,
         metavar="SECONDS",
         help="render progressively until this many seconds are spent",
@@ -210,7 +177,7 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--checkpoint-interval",
-        type=_positive_float,
+        type=positive_float,
         default=60.0,
         metavar="SECONDS",
         help="seconds between checkpoints (default 60)",
@@ -225,7 +192,7 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--pass-spp",
-        type=_positive_int,
+        type=positive_int,
         default=None,
         metavar="N",
         help="samples per pixel of one pass (default 8): each pass is summed from "
@@ -235,7 +202,7 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--workers",
-        type=_positive_int,
+        type=positive_int,
         default=None,
         metavar="N",
         help="render on a local Dask cluster of N worker processes, each using "
@@ -252,7 +219,7 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--tiles",
-        type=_positive_int,
+        type=positive_int,
         default=1,
         metavar="N",
         help="with --workers/--scheduler: split every pass into N bands of rows, for "
@@ -349,7 +316,7 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     w.add_argument(
         "--resolution",
-        type=_resolution,
+        type=resolution,
         default=None,
         metavar="WxH",
         help="window and render size, e.g. 640x480; default: the scene's, scaled up "
@@ -364,7 +331,7 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     w.add_argument(
         "--spp",
-        type=_positive_int,
+        type=positive_int,
         default=1024,
         help="stop refining a view after this many samples per pixel (it is the "
         "sampler's spp; default: 1024)",
@@ -385,7 +352,7 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     w.add_argument(
         "--threads",
-        type=_positive_int,
+        type=positive_int,
         default=None,
         help="render threads; default: all cores. On a 2-core machine one thread "
         "leaves a core to the UI: a smoother window, half the samples/s "
@@ -460,13 +427,13 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     v.add_argument(
         "--width",
-        type=_positive_int,
+        type=positive_int,
         default=256,
         help="largest render width; the reference is box-downsampled by an "
         "integer factor to the render's size (default: 256)",
     )
     v.add_argument(
-        "--spp", type=_positive_int, default=64, help="samples per pixel (default: 64)"
+        "--spp", type=positive_int, default=64, help="samples per pixel (default: 64)"
     )
     v.add_argument(
         "--peer",

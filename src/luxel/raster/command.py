@@ -12,31 +12,10 @@ import json
 import sys
 from pathlib import Path
 
+from luxel.argtypes import positive_int, resolution
 from luxel.textures.bump import BUMP_METHODS
 
 __all__ = ["add_parser", "run"]
-
-
-def _resolution(text: str) -> tuple[int, int]:
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected WIDTHxHEIGHT (e.g. 512x512), got {text!r}"
-        ) from None
-    if w <= 0 or h <= 0:
-        raise argparse.ArgumentTypeError(f"resolution must be positive, got {text!r}")
-    return w, h
-
-
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be positive, got {value}")
-    return value
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -68,7 +47,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--resolution",
-        type=_resolution,
+        type=resolution,
         default=None,
         metavar="WxH",
         help="image size (default: the scene's)",
@@ -89,7 +68,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--frames",
-        type=_positive,
+        type=positive_int,
         default=1,
         metavar="N",
         help="draw N frames and report the median time of frames 2..N (default 1)",

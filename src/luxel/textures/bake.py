@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from luxel.argtypes import finite_float
 from luxel.errors import LuxelError
 from luxel.io.images import read_image, write_image
 from luxel.textures.bump import bake_derivative_map, bake_normal_map
@@ -35,16 +36,6 @@ def _size(text: str) -> tuple[float, float]:
     if not (w > 0 and h > 0):
         raise argparse.ArgumentTypeError(f"sizes must be positive, got {text!r}")
     return w, h
-
-
-def _finite(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not np.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
-    return value
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -71,7 +62,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     b.add_argument(
         "--scale",
-        type=_finite,
+        type=finite_float,
         default=0.05,
         help="normal map: world units of displacement per unit height (default 0.05)",
     )

@@ -775,7 +775,7 @@ def _names(table: dict[str, Any]) -> Any:
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """The ``compare-bump`` subcommand's parser."""
-    from luxel.raster.command import _positive, _resolution
+    from luxel.argtypes import positive_int, resolution
 
     c = sub.add_parser(
         "compare-bump",
@@ -823,21 +823,21 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     c.add_argument(
         "--resolution",
-        type=_resolution,
+        type=resolution,
         default=(256, 192),
         metavar="WxH",
         help="image size (default 256x192)",
     )
     c.add_argument(
         "--frames",
-        type=_positive,
+        type=positive_int,
         default=5,
         metavar="N",
         help="raster frames per timing; median of frames 2..N (default 5)",
     )
     c.add_argument(
         "--spp",
-        type=_positive,
+        type=positive_int,
         default=4,
         metavar="N",
         help="path-tracer samples per pixel of the timed direct render (default 4)",
