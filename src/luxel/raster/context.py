@@ -15,7 +15,13 @@ from typing import Any
 
 from luxel.errors import LuxelError
 
-__all__ = ["GLInfo", "create_context", "available", "unavailable_reason"]
+__all__ = [
+    "GLInfo",
+    "create_context",
+    "context_info",
+    "available",
+    "unavailable_reason",
+]
 
 #: Core versions tried in order (moderngl's ``require`` codes).
 VERSIONS = (450, 430, 410, 330)
@@ -74,39 +80,44 @@ def create_context() -> tuple[Any, GLInfo]:
         except Exception as err:  # noqa: BLE001 - any failure: try a lower version
             last = err
             continue
-        info = ctx.info
-        got = int(getattr(ctx, "version_code", version))
-        extensions = getattr(ctx, "extensions", set())
-        control = got >= 450 or "GL_ARB_derivative_control" in extensions
-        notes = []
-        if got < 450:
-            notes.append(
-                f"OpenGL 4.5 core is not offered here; using {got // 100}."
-                f"{got % 100 // 10}"
-            )
-        glsl = min(got, 450)
-        coarse_is_fine = False
-        if control:
-            coarse_is_fine = _probe_coarse(ctx, glsl)
-            if coarse_is_fine:
-                notes.append(
-                    "the driver's dFdxCoarse is per pixel row (as dFdxFine): "
-                    "quad_coarse is built from fine derivatives"
-                )
-        else:
-            notes.append(
-                "no derivative control: quad_fine and quad_coarse both use dFdx/dFdy"
-            )
-        return ctx, GLInfo(
-            version=got,
-            glsl=glsl,
-            derivative_control=control,
-            coarse_is_fine=coarse_is_fine,
-            renderer=str(info.get("GL_RENDERER", "?")),
-            version_string=str(info.get("GL_VERSION", "?")),
-            notes=tuple(notes),
-        )
+        return ctx, context_info(ctx)
     raise LuxelError(f"no OpenGL context through EGL ({type(last).__name__}: {last})")
+
+
+def context_info(ctx: Any) -> GLInfo:
+    """What an existing context offers (a window's, or one of :func:`create_context`):
+    the same probes, so the raster shaders can be compiled on it."""
+    info = ctx.info
+    got = int(ctx.version_code)
+    extensions = getattr(ctx, "extensions", set())
+    control = got >= 450 or "GL_ARB_derivative_control" in extensions
+    notes = []
+    if got < 450:
+        notes.append(
+            f"OpenGL 4.5 core is not offered here; using {got // 100}.{got % 100 // 10}"
+        )
+    glsl = min(got, 450)
+    coarse_is_fine = False
+    if control:
+        coarse_is_fine = _probe_coarse(ctx, glsl)
+        if coarse_is_fine:
+            notes.append(
+                "the driver's dFdxCoarse is per pixel row (as dFdxFine): "
+                "quad_coarse is built from fine derivatives"
+            )
+    else:
+        notes.append(
+            "no derivative control: quad_fine and quad_coarse both use dFdx/dFdy"
+        )
+    return GLInfo(
+        version=got,
+        glsl=glsl,
+        derivative_control=control,
+        coarse_is_fine=coarse_is_fine,
+        renderer=str(info.get("GL_RENDERER", "?")),
+        version_string=str(info.get("GL_VERSION", "?")),
+        notes=tuple(notes),
+    )
 
 
 def _probe_coarse(ctx: Any, glsl: int) -> bool:

@@ -24,7 +24,7 @@ from luxel.raster.scene import PreparedScene, prepare
 from luxel.raster.shaders import fragment_source, vertex_source
 from luxel.scene.model import Scene
 
-__all__ = ["OUTPUTS", "RasterResult", "render_raster"]
+__all__ = ["OUTPUTS", "RasterResult", "Rasterizer", "render_raster"]
 
 #: What a frame shows: linear radiance, the raw shading normal (as the ``normal``
 #: integrator with ``raw = true``), or the base colour (``albedo``).
@@ -176,6 +176,60 @@ def _draw_frame(ctx: Any, up: _Uploaded, prepared: PreparedScene, mode: int) -> 
         if bump is not None:
             bump.use(1)
         vao.render(moderngl.TRIANGLES)
+
+
+class Rasterizer:
+    """A prepared scene kept uploaded on one context, drawn again for each camera.
+
+    :func:`render_raster` prepares, uploads and releases everything per call; the
+    viewer's preview (:mod:`luxel.viewer.preview`) instead keeps the scene's buffers
+    and textures and redraws them as the camera moves
+    (:meth:`luxel.raster.scene.PreparedScene.with_camera`).
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+        Kept open: the caller owns it (a window's, or :func:`create_context`'s).
+    info : GLInfo
+        :func:`luxel.raster.context.context_info` of ``ctx``.
+    prepared : PreparedScene
+    """
+
+    def __init__(self, ctx: Any, info: GLInfo, prepared: PreparedScene) -> None:
+        self.ctx, self.info, self.prepared = ctx, info, prepared
+        self._up = _Uploaded(ctx, info, prepared)
+        self._target: tuple[Any, Any, Any] | None = None  # colour, depth, framebuffer
+
+    def draw(self, view: PreparedScene, *, output: str = "shaded") -> NDArray[np.float32]:
+        """Draw ``view`` (``prepared.with_camera(...)``: the uploaded draws, another
+        camera) and read it back: ``(H, W, 3)`` float32 linear, row 0 at the top."""
+        w, h = view.resolution
+        if self._target is None or self._target[0].size != (w, h):
+            self._free_target()
+            color = self.ctx.texture((w, h), 4, dtype="f4")
+            depth = self.ctx.depth_texture((w, h))
+            fbo = self.ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
+            self._target = (color, depth, fbo)
+        fbo = self._target[2]
+        fbo.use()
+        self.ctx.viewport = (0, 0, w, h)
+        mode = OUTPUTS[output]
+        bg = view.background if mode == 0 else (0.0, 0.0, 0.0)
+        fbo.clear(bg[0], bg[1], bg[2], 0.0, depth=1.0)
+        _draw_frame(self.ctx, self._up, view, mode)
+        raw = np.frombuffer(fbo.read(components=3, dtype="f4"), np.float32)
+        return raw.reshape(h, w, 3)
+
+    def _free_target(self) -> None:
+        if self._target is not None:
+            for obj in reversed(self._target):
+                obj.release()
+            self._target = None
+
+    def release(self) -> None:
+        """Free the scene's GL objects and the target (not the context)."""
+        self._free_target()
+        self._up.release()
 
 
 def render_raster(

@@ -41,12 +41,13 @@ Approximations (listed in ``notes`` of :func:`prepare`)
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from luxel.accel.geometry import DEFAULT_UV
+from luxel.cameras import PerspectiveCamera
 from luxel.lights import (
     ConstantEnvironment,
     DirectionalLight,
@@ -68,7 +69,16 @@ from luxel.scene.model import MaterialEntry, Scene, Shape
 from luxel.shapes.tangents import split_vertices, vertex_tangents
 from luxel.textures.bump import BUMP_DERIVATIVE, BUMP_NORMAL, BumpMap
 
-__all__ = ["Draw", "Lights", "Memory", "PreparedScene", "prepare", "view_projection"]
+__all__ = [
+    "Draw",
+    "Lights",
+    "Memory",
+    "PreparedScene",
+    "camera_projection",
+    "clip_range",
+    "prepare",
+    "view_projection",
+]
 
 #: Point samples standing in for one area light.
 AREA_SAMPLES = 16
@@ -142,11 +152,49 @@ class PreparedScene:
     resolution: tuple[int, int]
     memory: Memory
     notes: list[str]
+    #: Corners of the draws' bounding box (world), for the clip range of other cameras.
+    lo: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    hi: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def with_camera(self, camera: PerspectiveCamera) -> PreparedScene:
+        """The same draws and lights seen by ``camera`` (its matrix, eye, clip range
+        and resolution): what the viewer's preview redraws as the camera moves,
+        without preparing or uploading the scene again."""
+        near, far = clip_range(np.asarray(self.lo), np.asarray(self.hi),
+                               np.asarray(camera.eye), bool(self.draws))  # fmt: skip
+        eye = tuple(float(c) for c in camera.eye)
+        return replace(
+            self,
+            view_proj=camera_projection(camera, near, far),
+            eye=(eye[0], eye[1], eye[2]),
+            resolution=camera.resolution,
+        )
+
+
+def clip_range(
+    lo: NDArray[np.float64],
+    hi: NDArray[np.float64],
+    eye: NDArray[np.float64],
+    any_draw: bool,
+) -> tuple[float, float]:
+    """``(near, far)`` planes that hold the box ``lo``..``hi`` seen from ``eye``."""
+    if not any_draw:
+        return 1e-3, 1.0
+    far = float(np.linalg.norm(np.maximum(np.abs(lo - eye), np.abs(hi - eye)))) * 1.01
+    # The box's nearest point, with margin; a float depth buffer covers the rest.
+    gap = float(np.linalg.norm(np.maximum(np.maximum(lo - eye, eye - hi), 0.0)))
+    return max(0.5 * gap, far * 1e-5, 1e-6), far
 
 
 def view_projection(scene: Scene, near: float, far: float) -> NDArray[np.float32]:
     """The (4, 4) world-to-clip matrix of the scene's camera (column vectors)."""
-    cam = scene.camera
+    return camera_projection(scene.camera, near, far)
+
+
+def camera_projection(
+    cam: PerspectiveCamera, near: float, far: float
+) -> NDArray[np.float32]:
+    """The (4, 4) world-to-clip matrix of ``cam`` (column vectors)."""
     right, up, forward = cam.frame()
     tan_x, tan_y = cam.tan_half_fov()
     view = np.eye(4)
@@ -468,13 +516,7 @@ def prepare(
         lo = np.minimum(lo, d.vertices[:, :3].min(axis=0))
         hi = np.maximum(hi, d.vertices[:, :3].max(axis=0))
     eye = np.asarray(scene.camera.eye)
-    if draws:
-        far = float(np.linalg.norm(np.maximum(np.abs(lo - eye), np.abs(hi - eye)))) * 1.01
-        # The box's nearest point, with margin; a float depth buffer covers the rest.
-        gap = float(np.linalg.norm(np.maximum(np.maximum(lo - eye, eye - hi), 0.0)))
-        near = max(0.5 * gap, far * 1e-5, 1e-6)
-    else:
-        far, near = 1.0, 1e-3
+    near, far = clip_range(lo, hi, eye, bool(draws))
     return PreparedScene(
         draws=draws,
         lights=lights,
@@ -484,4 +526,6 @@ def prepare(
         resolution=scene.camera.resolution,
         memory=memory,
         notes=notes,
+        lo=(float(lo[0]), float(lo[1]), float(lo[2])) if draws else (0.0, 0.0, 0.0),
+        hi=(float(hi[0]), float(hi[1]), float(hi[2])) if draws else (0.0, 0.0, 0.0),
     )

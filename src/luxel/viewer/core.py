@@ -15,9 +15,19 @@ Controls
                                 "Save image"; spp so far and samples/s
     ==========================  ===================================================
 
-While a drag moves the camera the display shows the preview (:mod:`.progressive`:
-albedo, 1 spp, quarter resolution); when the button is released it renders the full
-view progressively. The exposure only changes the display, never the render.
+While a drag moves the camera the display shows the raster preview
+(:mod:`.preview`: the scene on OpenGL, at the resolution that keeps the UI above 30
+frames per second), and after it, until the path tracer's first pass of the new view
+lands; when the button is released the view renders progressively. Where no GL context
+can be made the preview is the path tracer's cheap one (:mod:`.progressive`: albedo,
+1 spp, quarter resolution), and the panel says so. The exposure only changes the
+display, never the render.
+
+Render threads
+    With a background render the viewer leaves one core to the UI by default
+    (``threads = cores - 1``, at least 1): on this project's 2-core machine both
+    render threads held the UI at 19-30 frames per second, one thread at 47
+    (docs/ui.md, "Measured frame rate").
 """
 
 from __future__ import annotations
@@ -29,6 +39,7 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -38,15 +49,17 @@ from luxel.integrators import INTEGRATORS
 from luxel.scene.model import Scene
 from luxel.ui import UI, DrawList, InputState
 from luxel.ui.context import KEYS
+from luxel.viewer.bump import LABELS, bump_choices, describe
 from luxel.viewer.events import Event
 from luxel.viewer.orbit import Orbit
+from luxel.viewer.preview import RasterPreview, open_preview
 from luxel.viewer.progressive import Progressive, Snapshot, View
 
 __all__ = [
     "Viewer",
     "Settings",
     "default_resolution",
-    "BUMP_METHODS",
+    "default_threads",
     "ORBIT_SPEED",
     "IMAGE_TEXTURE",
 ]
@@ -55,10 +68,6 @@ __all__ = [
 ORBIT_SPEED = 0.01
 #: Texture id of the rendered image in the frame's draw list (font ids count from 1).
 IMAGE_TEXTURE = 1 << 20
-#: Bump-mapping methods the panel offers. luxel has no bump mapping yet (it comes with
-#: the derivative-maps issue): the choice is a placeholder that changes nothing, and
-#: the panel says so.
-BUMP_METHODS = ("none", "finite differences", "derivative maps")
 #: Passes the samples/s plot remembers.
 HISTORY = 120
 #: The panel: top-left corner and width in pixels.
@@ -75,7 +84,7 @@ class Settings:
     integrator: str
     max_depth: int  # 0 = no limit (luxel's -1)
     exposure: float  # stops
-    bump: int = 0  # index into BUMP_METHODS (placeholder)
+    bump: int = 0  # index into Viewer.bump_choices (0: as the scene says)
 
 
 class Viewer:
@@ -98,12 +107,19 @@ class Viewer:
         Render on a worker thread; with False each frame renders one pass first, so
         frames are reproducible (tests, ``--sync``).
     threads : int, optional
-        Render threads (default: all cores; see docs/ui.md for what fewer buy the UI).
+        Render threads (default: :func:`default_threads`, all cores but one with
+        ``background``; see docs/ui.md for what fewer buy the UI).
     backend : {"auto", "gl", "software"}
         How frames are drawn: OpenGL (headless EGL, or ``ctx``), the software
         rasterizer, or OpenGL when it can be had.
     ctx : moderngl.Context, optional
         A window's context for the GL backend.
+    preview : {"auto", "raster", "cpu"}
+        What shows while the camera moves: the raster preview when a GL context can
+        be had (on the compositor's context, else a headless EGL one), the raster
+        preview or an error, or the path tracer's albedo preview.
+    preview_scale : int, optional
+        Fixed resolution divisor of the raster preview (default: adaptive).
     save_path : path-like
         Where "Save image" writes (PNG of the display, or EXR of the linear image).
     """
@@ -122,7 +138,11 @@ class Viewer:
         backend: str = "auto",
         ctx: Any = None,
         save_path: str | PathLike[str] = "luxel-view.png",
+        preview: str = "auto",
+        preview_scale: int | None = None,
     ) -> None:
+        if preview not in ("auto", "raster", "cpu"):
+            raise LuxelError(f"unknown preview {preview!r} (use auto, raster or cpu)")
         if resolution is not None and tuple(resolution) != scene.camera.resolution:
             camera = scene.camera.with_resolution(resolution)
             scene = Scene(**{**scene.__dict__, "camera": camera})
@@ -155,10 +175,27 @@ class Viewer:
             raise LuxelError("the save path must end in .png or .exr", file=save_path)
         self.orbit = Orbit(scene.camera)
         self.ui = UI()
-        self.progressive = Progressive(
-            scene, spp=spp, background=background, threads=threads
-        )
+        self.bump_choices = bump_choices(scene)
+        self._bump_labels = [LABELS[c] for c in self.bump_choices]
+        self._bump_note = describe(scene)
         self.compositor = _compositor(backend, self.width, self.height, ctx)
+        self.preview: RasterPreview | None = None
+        self.preview_note = "preview: albedo, 1/4 res (chosen)"
+        if preview != "cpu":
+            gl_ctx = getattr(self.compositor, "ctx", None)
+            self.preview, reason = open_preview(scene, gl_ctx, scale=preview_scale)
+            if self.preview is None:
+                if preview == "raster":
+                    self.compositor.release()
+                    raise LuxelError(f"no raster preview: {reason}")
+                self.preview_note = "preview: albedo, 1/4 res (no GL)"
+        if threads is None and background:
+            threads = default_threads()
+        self.progressive = Progressive(
+            scene, spp=spp, background=background, threads=threads,
+            cpu_preview=self.preview is None,
+        )  # fmt: skip
+        self.showing = "render"  # or "raster" / "preview"
         self.status = ""
         self.history: deque[float] = deque(maxlen=HISTORY)
         self.frames = 0
@@ -167,7 +204,9 @@ class Viewer:
         self._drag: str | None = None  # "orbit" or "pan" while the camera is dragged
         self._dragged = False  # the drag has moved the camera
         self._last: Snapshot | None = None
-        self._display: tuple[Snapshot, float, NDArray[np.float32]] | None = None
+        self._display: tuple[NDArray[np.float32], float, NDArray[np.float32]] | None = (
+            None
+        )
 
     # ---- Layout (the rows of the panel, in order) --------------------------------------
 
@@ -282,8 +321,11 @@ class Viewer:
             k = ui.combo("integrator", self.integrators.index(st.integrator),
                          self.integrators)  # fmt: skip
             st.integrator = self.integrators[k]
-            if snap.view is not None and snap.view.preview:
-                ui.label("preview (albedo, 1/4 res)")
+            if self.showing == "raster":
+                assert self.preview is not None
+                ui.label(self.preview.describe())
+            elif self.showing == "preview":
+                ui.label(self.preview_note)
             else:
                 ui.label(f"spp {snap.spp} / {self.progressive.spp}")
             rate = self.history[-1] if self.history else 0.0
@@ -291,8 +333,8 @@ class Viewer:
             ui.plot_lines("samples/s", list(self.history) or [0.0, 0.0], lo=0.0)
             st.exposure = ui.slider_float("exposure", st.exposure, -8.0, 8.0,
                                           fmt="{:+.2f}")  # fmt: skip
-            st.bump = ui.combo("bump", st.bump, BUMP_METHODS)
-            ui.label("bump: placeholder, luxel has none yet", color=dim)
+            st.bump = ui.combo("bump", st.bump, self._bump_labels)
+            ui.label(self._bump_note, color=dim)
             st.max_depth = ui.slider_int("max depth", st.max_depth, 0, self._depth_max)
             save = ui.button("Save image")
             ui.label(self.status, color=dim)
@@ -306,29 +348,46 @@ class Viewer:
         return View(
             self.orbit.camera(), st.integrator, depth,
             preview=self._drag is not None and self._dragged,
+            bump=self.bump_choices[st.bump],
         )  # fmt: skip
 
     # ---- Frames ------------------------------------------------------------------------
 
-    def display_image(self, snap: Snapshot) -> NDArray[np.float32]:
-        """The render as the display shows it: linear, exposed, clamped, RGBA
-        ``(height, width, 4)`` float32 (sRGB encoding comes last, in the compositor).
+    def display_image(self, image: Snapshot | NDArray[np.float32]) -> NDArray[np.float32]:
+        """A render (a snapshot's, or the raster preview's ``(h, w, 3)`` linear image)
+        as the display shows it: linear, exposed, clamped, RGBA ``(h, w, 4)`` float32
+        (sRGB encoding comes last, in the compositor). The frame's quad stretches it
+        over the whole frame, so a preview's smaller image is magnified.
 
-        Made again only when the snapshot or the exposure changed, and then as a new
+        Made again only when the image or the exposure changed, and then as a new
         array (the GL backend uploads a texture only when its array is a new one).
         """
+        if isinstance(image, Snapshot):
+            image = image.image
         exposure = self.settings.exposure
         if (
             self._display is not None
-            and self._display[0] is snap
+            and self._display[0] is image
             and (self._display[1] == exposure)
         ):
             return self._display[2]
-        rgba = np.ones((self.height, self.width, 4), np.float32)
-        rgba[..., :3] = np.clip(snap.image * np.float32(2.0**self.settings.exposure),
-                                0.0, 1.0)  # fmt: skip
-        self._display = (snap, exposure, rgba)
+        rgba = np.ones((*image.shape[:2], 4), np.float32)
+        rgba[..., :3] = np.clip(image * np.float32(2.0**exposure), 0.0, 1.0)
+        self._display = (image, exposure, rgba)
         return rgba
+
+    def _shown_image(self, view: View, snap: Snapshot) -> NDArray[np.float32]:
+        """What the display shows this frame (and ``showing`` says which): the raster
+        preview while the camera moves and until the path tracer's first pass of the
+        view lands; otherwise the latest pass (the CPU preview's during a drag)."""
+        if self.preview is not None and (view.preview or snap.view != view):
+            self.preview.set_bump(view.bump)
+            self.showing = "raster"
+            return self.preview.render(view.camera)
+        self.showing = (
+            "preview" if snap.view is not None and snap.view.preview else "render"
+        )
+        return snap.image
 
     def draw(
         self, events: Iterable[Event], *, screen: Any = None, wait_spp: int = 0
@@ -343,9 +402,11 @@ class Viewer:
         # The camera's move first, then the pass, then the panel: its labels show the
         # pass this frame displays, and its edits restart the render at once (with
         # background=False their first pass is the next frame's).
-        self.progressive.set_view(self.view())
+        view = self.view()
+        self.progressive.set_view(view)
+        raster_only = self.preview is not None and view.preview  # no job: nothing to wait
         if self.progressive.background:
-            if wait_spp and not self.progressive.wait(wait_spp):
+            if wait_spp and not raster_only and not self.progressive.wait(wait_spp):
                 raise LuxelError(f"the render did not reach {wait_spp} spp in time")
         else:
             self.progressive.step()
@@ -355,6 +416,7 @@ class Viewer:
         if snap is not self._last and snap.view is not None and not snap.view.preview:
             self.history.append(snap.samples_per_second)
         self._last = snap
+        shown = self._shown_image(view, snap)
         self.ui.begin_frame(state)
         save = self._panel(snap)
         ui_list = self.ui.end_frame()
@@ -372,7 +434,7 @@ class Viewer:
         dl.add_triangles(quad, [0, 1, 2, 0, 2, 3])
         dl.set_texture(0)
         dl.append(ui_list)
-        textures = {**self.ui.textures, IMAGE_TEXTURE: self.display_image(snap)}
+        textures = {**self.ui.textures, IMAGE_TEXTURE: self.display_image(shown)}
         self.compositor.draw(dl, textures, screen=screen)
         self.frames += 1
 
@@ -399,9 +461,18 @@ class Viewer:
         return self.save_path
 
     def close(self) -> None:
-        """Stop the render thread and free the compositor."""
+        """Stop the render thread and free the preview and the compositor."""
         self.progressive.close()
+        if self.preview is not None:
+            self.preview.release()
+            self.preview = None
         self.compositor.release()
+
+
+def default_threads() -> int:
+    """Render threads of a background render: all cores but one, at least one (the
+    UI thread keeps a core; see the module documentation)."""
+    return max(1, numba.config.NUMBA_NUM_THREADS - 1)
 
 
 def default_resolution(scene: Scene) -> tuple[int, int]:

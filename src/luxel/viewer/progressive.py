@@ -8,8 +8,13 @@ keeps, so after ``n`` samples the image is bitwise the one ``luxel.render`` make
 ``i`` by the cap, not by ``n``; tests/luxel/viewer/test_progressive.py checks it).
 
 A *preview* job renders the ``albedo`` integrator once, 1 spp at a quarter of the
-resolution, and is shown upscaled: the cheap image shown while the camera moves. (The
-issue's raster preview needs the raster renderer of the derivative-maps issue.)
+resolution, and is shown upscaled: the image shown while the camera moves where the
+raster preview (:mod:`luxel.viewer.preview`) cannot be had. With ``cpu_preview=False``
+(the viewer has the raster preview) a preview view starts no job: the worker stops
+within one band and leaves the cores to the raster driver until the camera rests.
+
+A view's ``bump`` is a :mod:`luxel.viewer.bump` choice, applied to the compiled scene's
+bump rows (:func:`luxel.viewer.bump.apply_to_data`) without compiling it again.
 
 :class:`Progressive` runs jobs on a background thread and restarts whenever the view
 changes. The render kernels are Numba ``parallel`` functions, whose parallel region
@@ -36,6 +41,7 @@ from luxel.samplers import SAMPLERS
 from luxel.scene.compile import compile_scene
 from luxel.scene.data import SceneData
 from luxel.scene.model import Scene
+from luxel.viewer.bump import SCENE, apply_to_data
 
 __all__ = ["View", "Job", "Snapshot", "Progressive", "PREVIEW_INTEGRATOR",
            "PREVIEW_SCALE"]  # fmt: skip
@@ -56,6 +62,7 @@ class View:
     integrator: str
     max_depth: int | None  # None: the integrator's default (or it has none)
     preview: bool = False
+    bump: str = SCENE  # a luxel.viewer.bump choice
 
 
 def _options(scene: Scene, integrator: str, max_depth: int | None) -> np.ndarray:
@@ -103,7 +110,7 @@ class Job:
             )
         self.view = view
         self.width, self.height = camera.resolution
-        self.data = data._replace(camera=camera.params())
+        self.data = apply_to_data(data, view.bump)._replace(camera=camera.params())
         self.opts = _options(scene, integrator, None if view.preview else view.max_depth)
         self.kernel = render_pass(integrator)
         settings = scene.settings
@@ -184,6 +191,9 @@ class Progressive:
         Render on a worker thread; otherwise the caller calls ``step``.
     threads : int, optional
         Numba threads of the render passes (default: all cores).
+    cpu_preview : bool
+        Render preview views (albedo, 1 spp, 1/4 resolution); with False a preview
+        view renders nothing (the caller draws its own preview).
     """
 
     def __init__(
@@ -193,6 +203,7 @@ class Progressive:
         spp: int,
         background: bool = True,
         threads: int | None = None,
+        cpu_preview: bool = True,
     ) -> None:
         if spp < 1:
             raise LuxelError(f"spp must be positive, got {spp}")
@@ -205,6 +216,8 @@ class Progressive:
         self.spp = spp
         self.data = compile_scene(scene)
         self.background = background
+        self.cpu_preview = cpu_preview
+        self._view: View | None = None
         w, h = scene.camera.resolution
         self._job: Job | None = None
         self._snapshot = Snapshot(np.zeros((h, w, 3), np.float32), None, 0, 0.0)
@@ -223,9 +236,12 @@ class Progressive:
     def set_view(self, view: View) -> None:
         """Render ``view`` from now on (a restart unless it is the current one)."""
         with self._cond:
-            if self._job is not None and self._job.view == view:
+            if self._view == view:
                 return
-            self._job = Job(self.scene, self.data, view, self.spp)
+            self._view = view
+            # A preview view without a CPU preview: no job, the current pass stops.
+            skip = view.preview and not self.cpu_preview
+            self._job = None if skip else Job(self.scene, self.data, view, self.spp)
             self._cond.notify_all()
 
     def snapshot(self) -> Snapshot:

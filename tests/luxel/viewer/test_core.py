@@ -28,6 +28,7 @@ def viewer(tmp_path):
         background=False,
         backend="software",
         save_path=tmp_path / "saved.png",
+        preview="cpu",  # the raster preview: test_preview.py
     )
     yield v
     v.close()
