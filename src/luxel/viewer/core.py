@@ -321,13 +321,7 @@ class Viewer:
             k = ui.combo("integrator", self.integrators.index(st.integrator),
                          self.integrators)  # fmt: skip
             st.integrator = self.integrators[k]
-            if self.showing == "raster":
-                assert self.preview is not None
-                ui.label(self.preview.describe())
-            elif self.showing == "preview":
-                ui.label(self.preview_note)
-            else:
-                ui.label(f"spp {snap.spp} / {self.progressive.spp}")
+            ui.label(self.shown_label(snap))
             rate = self.history[-1] if self.history else 0.0
             ui.label(f"samples/s {rate / 1e6:.3f} M")
             ui.plot_lines("samples/s", list(self.history) or [0.0, 0.0], lo=0.0)
@@ -339,6 +333,15 @@ class Viewer:
             save = ui.button("Save image")
             ui.label(self.status, color=dim)
         return save
+
+    def shown_label(self, snap: Snapshot) -> str:
+        """The panel's line on what the display shows: samples so far, or which
+        preview (raster, or the CPU's and why)."""
+        if self.showing == "raster" and self.preview is not None:
+            return self.preview.describe()
+        if self.showing == "preview":
+            return self.preview_note
+        return f"spp {snap.spp} / {self.progressive.spp}"
 
     def view(self) -> View:
         """The view the panel and camera ask for now."""

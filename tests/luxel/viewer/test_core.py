@@ -168,3 +168,37 @@ def test_default_resolution_leaves_room_for_the_panel():
     camera = scene.camera.with_resolution((1280, 720))
     wide = luxel.Scene(**{**scene.__dict__, "camera": camera})
     assert default_resolution(wide) == (1280, 720)
+
+
+def test_without_gl_the_preview_falls_back_to_the_cpu_and_says_so(monkeypatch):
+    import luxel.viewer.core as core
+
+    monkeypatch.setattr(core, "open_preview", lambda *a, **k: (None, "no EGL (test)"))
+    v = Viewer(luxel.load(), resolution=RES, integrator="albedo", spp=4,
+               background=False, backend="software")  # fmt: skip
+    try:
+        assert v.preview is None and "no GL" in v.preview_note
+        v.frame([Event("move", x=350, y=150), Event("press")])
+        v.frame([Event("move", x=380, y=140)])
+        assert v.showing == "preview" and v.progressive.snapshot().view.preview
+        # The panel's line says which preview this is, and why.
+        assert "albedo" in v.shown_label(v.progressive.snapshot())
+        assert "no GL" in v.shown_label(v.progressive.snapshot())
+    finally:
+        v.close()
+    with pytest.raises(LuxelError, match="no raster preview: no EGL"):
+        Viewer(luxel.load(), backend="software", background=False, preview="raster")
+
+
+def test_background_render_leaves_a_core_to_the_ui():
+    import numba
+
+    from luxel.viewer.core import default_threads
+
+    assert default_threads() == max(1, numba.config.NUMBA_NUM_THREADS - 1)
+    v = Viewer(luxel.load(), resolution=(64, 64), spp=1, backend="software",
+               preview="cpu")  # fmt: skip
+    try:
+        assert v.progressive.threads == default_threads()
+    finally:
+        v.close()
