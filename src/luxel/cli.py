@@ -290,10 +290,11 @@ def _build_parser() -> argparse.ArgumentParser:
         help="open SCENE in the interactive viewer (or run it headless from a script)",
         description="Show SCENE (none = the bundled Cornell box) in a window: the "
         "path-traced image refines in the background while a panel sets the "
-        "integrator, exposure and max depth and saves the image. Left drag orbits "
-        "around the look-at point, right/middle or shift+left drag pans, the wheel "
-        "zooms, r resets the camera, q quits. While the camera moves it shows a "
-        "preview (albedo, 1 spp, quarter resolution). With --script it opens no "
+        "integrator, exposure, bump method and max depth and saves the image. Left "
+        "drag orbits around the look-at point, right/middle or shift+left drag pans, the wheel "
+        "zooms, r resets the camera, q quits. While the camera moves it shows the "
+        "raster preview (the scene on OpenGL, at a resolution that keeps the UI "
+        "smooth; see --preview). With --script it opens no "
         "window: the scripted input runs through the same viewer on a headless "
         "OpenGL (EGL) context, or the software rasterizer, and --frames-out "
         "captures each frame as PNG. The window needs glfw and moderngl "
@@ -343,9 +344,18 @@ def _build_parser() -> argparse.ArgumentParser:
         "--threads",
         type=_positive_int,
         default=None,
-        help="render threads; default: all cores. On a 2-core machine one thread "
-        "leaves a core to the UI: a smoother window, half the samples/s "
-        "(docs/ui.md, 'The viewer')",
+        help="render threads; default: all cores but one (at least one), which "
+        "leaves a core to the UI: on a 2-core machine 47 instead of 19-30 frames/s "
+        "for half the samples/s (docs/ui.md, 'The viewer'); with --sync all cores",
+    )
+    w.add_argument(
+        "--preview",
+        choices=["auto", "raster", "cpu"],
+        default="auto",
+        help="what shows while the camera moves: the raster preview where an OpenGL "
+        "context can be had, else the path tracer's albedo preview (auto, the "
+        "default; the panel says which); raster, or an error; cpu: always the albedo "
+        "preview (1 spp, quarter resolution)",
     )
     w.add_argument(
         "--save",
@@ -773,6 +783,7 @@ def _view(args: argparse.Namespace) -> int:
         max_depth=args.max_depth,
         save_path=args.save,
         threads=args.threads,
+        preview=args.preview,
     )
     if args.script is None:
         return run_window(scene, **options)

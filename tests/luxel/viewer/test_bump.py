@@ -9,7 +9,13 @@ import pytest
 import luxel
 from luxel.scene.compile import compile_scene
 from luxel.textures.bump import BUMP_METHODS
-from luxel.viewer.bump import LABELS, apply_to_data, apply_to_scene, bump_choices, describe
+from luxel.viewer.bump import (
+    LABELS,
+    apply_to_data,
+    apply_to_scene,
+    bump_choices,
+    describe,
+)
 
 
 def test_choices_follow_the_scenes_maps(bumped_plane):
