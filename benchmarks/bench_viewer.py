@@ -6,8 +6,10 @@ A measurement for docs/ui.md ("The viewer"), not production code. A headless
 
 * ``idle``: the view has reached its spp cap, nothing renders;
 * ``rendering``: the background thread path-traces passes at full resolution;
-* ``dragging``: every frame moves the camera (an orbit), so every frame restarts the
-  cheap preview (albedo, 1 spp, quarter resolution) on the worker.
+* ``dragging``: every frame moves the camera (an orbit), so every frame draws the
+  raster preview (``--preview raster``, the default where GL works: on the UI thread,
+  the worker idle) or restarts the CPU preview (``--preview cpu``: albedo, 1 spp,
+  quarter resolution, on the worker).
 
 Each frame is finished on the GPU side (``ctx.finish()``; llvmpipe draws on the CPU)
 but not read back, as in the window. It prints frames/s, the median and slowest
@@ -17,7 +19,9 @@ frame to 1/60 s as the window does (vsync, or its 60 Hz event timeout).
 Usage::
 
     python benchmarks/bench_viewer.py [--resolution 640x480] [--backend gl]
-        [--seconds 5] [--threads N]
+        [--seconds 5] [--threads N] [--preview auto|raster|cpu] [--cap 60]
+
+``--threads`` defaults to the viewer's own default (all cores but one).
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ import os
 import time
 
 import luxel
-from luxel.viewer import Event, Viewer
+from luxel.viewer import Event, Viewer, progressive
 
 
 def measure(
@@ -74,6 +78,13 @@ def main() -> None:
     p.add_argument("--integrator", default="path")
     p.add_argument("--seconds", type=float, default=5.0)
     p.add_argument("--threads", type=int, default=None, help="render threads")
+    p.add_argument("--preview", default="auto", choices=["auto", "raster", "cpu"])
+    p.add_argument(
+        "--nice",
+        type=int,
+        default=None,
+        help="render thread's added nice value (default: the viewer's, RENDER_NICE)",
+    )
     p.add_argument(
         "--cap",
         type=float,
@@ -83,22 +94,29 @@ def main() -> None:
     args = p.parse_args()
     w, h = (int(v) for v in args.resolution.split("x"))
     scene = luxel.load()
-    print(f"{os.cpu_count()} cores, {w}x{h}, {args.backend} compositor, "
-          f"{args.integrator}, render threads {args.threads or 'all'}, "
-          f"frame cap {args.cap or 'none'}")  # fmt: skip
+    if args.nice is not None:
+        progressive.RENDER_NICE = args.nice
+    kw = dict(resolution=(w, h), integrator=args.integrator, backend=args.backend,
+              threads=args.threads, preview=args.preview)  # fmt: skip
 
     # Idle: a cap of 1 spp, reached before timing.
-    viewer = Viewer(scene, resolution=(w, h), integrator=args.integrator, spp=1,
-                    backend=args.backend, threads=args.threads)  # fmt: skip
+    viewer = Viewer(scene, spp=1, **kw)
+    print(f"{os.cpu_count()} cores, {w}x{h}, {args.backend} compositor, "
+          f"{args.integrator}, render threads {viewer.progressive.threads or 'all'}, "
+          f"preview {'raster' if viewer.preview else 'cpu'}, "
+          f"render nice +{viewer.progressive.nice}, "
+          f"frame cap {args.cap or 'none'}")  # fmt: skip
     viewer.draw([], wait_spp=1)
     idle = measure(viewer, args.seconds, drag=False, cap=args.cap)
     viewer.close()
 
-    viewer = Viewer(scene, resolution=(w, h), integrator=args.integrator, spp=1 << 16,
-                    backend=args.backend, threads=args.threads)  # fmt: skip
+    viewer = Viewer(scene, spp=1 << 16, **kw)
     viewer.draw([], wait_spp=1)  # kernels compiled / loaded before timing
     rendering = measure(viewer, args.seconds, drag=False, cap=args.cap)
     dragging = measure(viewer, args.seconds, drag=True, cap=args.cap)
+    if viewer.preview is not None:
+        print(f"raster preview at 1/{viewer.preview.scale} resolution, "
+              f"last frame {viewer.preview.last_ms:.1f} ms")  # fmt: skip
     viewer.close()
     for name, r in (("idle", idle), ("rendering", rendering), ("dragging", dragging)):
         print(f"{name:10s} {r['fps']:6.1f} frames/s  median {r['median_ms']:5.1f} ms  "

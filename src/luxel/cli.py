@@ -344,9 +344,17 @@ def _build_parser() -> argparse.ArgumentParser:
         "--threads",
         type=_positive_int,
         default=None,
-        help="render threads; default: all cores but one (at least one), which "
-        "leaves a core to the UI: on a 2-core machine 47 instead of 19-30 frames/s "
-        "for half the samples/s (docs/ui.md, 'The viewer'); with --sync all cores",
+        help="render threads; default: all cores (the render runs at a lower "
+        "priority, see --render-nice)",
+    )
+    w.add_argument(
+        "--render-nice",
+        type=int,
+        default=None,
+        metavar="N",
+        help="lower the render thread's priority by N (its nice value, Linux), so "
+        "the UI gets a core when it wants one; default: 10; 0: the UI's priority "
+        "(docs/ui.md, 'Measured frame rate')",
     )
     w.add_argument(
         "--preview",
@@ -784,6 +792,7 @@ def _view(args: argparse.Namespace) -> int:
         save_path=args.save,
         threads=args.threads,
         preview=args.preview,
+        render_nice=args.render_nice,
     )
     if args.script is None:
         return run_window(scene, **options)

@@ -23,11 +23,14 @@ can be made the preview is the path tracer's cheap one (:mod:`.progressive`: alb
 1 spp, quarter resolution), and the panel says so. The exposure only changes the
 display, never the render.
 
-Render threads
-    With a background render the viewer leaves one core to the UI by default
-    (``threads = cores - 1``, at least 1): on this project's 2-core machine both
-    render threads held the UI at 19-30 frames per second, one thread at 47
-    (docs/ui.md, "Measured frame rate").
+Render priority
+    The background render runs on every core but at a lower scheduling priority
+    (:data:`luxel.viewer.progressive.RENDER_NICE`, Linux): when the UI wants a core it
+    gets it, and when it is idle the render has them all. On this project's 2-core
+    machine that held the UI at 51-57 frames per second while both render threads ran,
+    against 21-26 at equal priority; leaving a core to the UI instead (``threads =
+    cores - 1``) gave the same frame rate at half the render's speed when the UI is
+    idle (docs/ui.md, "Measured frame rate").
 """
 
 from __future__ import annotations
@@ -39,7 +42,6 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -59,7 +61,6 @@ __all__ = [
     "Viewer",
     "Settings",
     "default_resolution",
-    "default_threads",
     "ORBIT_SPEED",
     "IMAGE_TEXTURE",
 ]
@@ -107,8 +108,10 @@ class Viewer:
         Render on a worker thread; with False each frame renders one pass first, so
         frames are reproducible (tests, ``--sync``).
     threads : int, optional
-        Render threads (default: :func:`default_threads`, all cores but one with
-        ``background``; see docs/ui.md for what fewer buy the UI).
+        Render threads (default: all cores).
+    render_nice : int, optional
+        Added to the render thread's nice value (Linux; default
+        :data:`luxel.viewer.progressive.RENDER_NICE`, 0 = the UI's priority).
     backend : {"auto", "gl", "software"}
         How frames are drawn: OpenGL (headless EGL, or ``ctx``), the software
         rasterizer, or OpenGL when it can be had.
@@ -140,6 +143,7 @@ class Viewer:
         save_path: str | PathLike[str] = "luxel-view.png",
         preview: str = "auto",
         preview_scale: int | None = None,
+        render_nice: int | None = None,
     ) -> None:
         if preview not in ("auto", "raster", "cpu"):
             raise LuxelError(f"unknown preview {preview!r} (use auto, raster or cpu)")
@@ -189,11 +193,9 @@ class Viewer:
                     self.compositor.release()
                     raise LuxelError(f"no raster preview: {reason}")
                 self.preview_note = "preview: albedo, 1/4 res (no GL)"
-        if threads is None and background:
-            threads = default_threads()
         self.progressive = Progressive(
             scene, spp=spp, background=background, threads=threads,
-            cpu_preview=self.preview is None,
+            cpu_preview=self.preview is None, nice=render_nice,
         )  # fmt: skip
         self.showing = "render"  # or "raster" / "preview"
         self.status = ""
@@ -470,12 +472,6 @@ class Viewer:
             self.preview.release()
             self.preview = None
         self.compositor.release()
-
-
-def default_threads() -> int:
-    """Render threads of a background render: all cores but one, at least one (the
-    UI thread keeps a core; see the module documentation)."""
-    return max(1, numba.config.NUMBA_NUM_THREADS - 1)
 
 
 def default_resolution(scene: Scene) -> tuple[int, int]:

@@ -20,10 +20,18 @@ bump rows (:func:`luxel.viewer.bump.apply_to_data`) without compiling it again.
 changes. The render kernels are Numba ``parallel`` functions, whose parallel region
 runs without the GIL: measured, the UI thread kept running every 9 ms or sooner while
 a path-tracing pass ran on both cores (docs/ui.md, "Viewer").
+
+On Linux the worker thread lowers its own scheduling priority (``nice``, default
+``RENDER_NICE``) before its first pass, so that the OpenMP threads it starts for the
+parallel kernels inherit it: when the UI thread and the render want the same core, the
+kernel scheduler gives it to the UI (a nice-10 thread weighs about a tenth of a
+nice-0 one in Linux's CFS), and the render takes whatever the UI leaves.
 """
 
 from __future__ import annotations
 
+import os
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -52,6 +60,8 @@ PREVIEW_INTEGRATOR = "albedo"
 PREVIEW_SCALE = 4
 #: Bands of rows per pass: how often a pass checks for a restart.
 BANDS = 8
+#: How much the worker lowers its priority (added to its nice value; Linux only).
+RENDER_NICE = 10
 
 
 @dataclass(frozen=True)
@@ -194,6 +204,9 @@ class Progressive:
     cpu_preview : bool
         Render preview views (albedo, 1 spp, 1/4 resolution); with False a preview
         view renders nothing (the caller draws its own preview).
+    nice : int, optional
+        Added to the worker thread's nice value (Linux; default ``RENDER_NICE``, 0
+        leaves it as it is).
     """
 
     def __init__(
@@ -204,6 +217,7 @@ class Progressive:
         background: bool = True,
         threads: int | None = None,
         cpu_preview: bool = True,
+        nice: int | None = None,
     ) -> None:
         if spp < 1:
             raise LuxelError(f"spp must be positive, got {spp}")
@@ -217,6 +231,8 @@ class Progressive:
         self.data = compile_scene(scene)
         self.background = background
         self.cpu_preview = cpu_preview
+        self.nice = RENDER_NICE if nice is None else nice
+        self.worker_id: int | None = None  # the worker's native thread id, once started
         self._view: View | None = None
         w, h = scene.camera.resolution
         self._job: Job | None = None
@@ -314,6 +330,8 @@ class Progressive:
 
     def _run(self) -> None:
         try:
+            self.worker_id = threading.get_native_id()
+            _lower_priority(self.nice)
             if self.threads is not None:
                 # Numba's thread count is per calling thread: this sets the worker's.
                 numba.set_num_threads(self.threads)
@@ -329,3 +347,16 @@ class Progressive:
             with self._cond:
                 self._error = err
                 self._cond.notify_all()
+
+
+def _lower_priority(nice: int) -> None:
+    """Add ``nice`` to the calling thread's nice value (Linux, where a thread id is a
+    ``PRIO_PROCESS`` target; elsewhere nothing happens). Threads it starts later
+    inherit the value."""
+    if nice <= 0 or not sys.platform.startswith("linux"):
+        return
+    tid = threading.get_native_id()
+    try:
+        os.setpriority(os.PRIO_PROCESS, tid, os.getpriority(os.PRIO_PROCESS, tid) + nice)
+    except OSError:  # lowering one's priority is always allowed; be safe anyway
+        pass

@@ -188,17 +188,3 @@ def test_without_gl_the_preview_falls_back_to_the_cpu_and_says_so(monkeypatch):
         v.close()
     with pytest.raises(LuxelError, match="no raster preview: no EGL"):
         Viewer(luxel.load(), backend="software", background=False, preview="raster")
-
-
-def test_background_render_leaves_a_core_to_the_ui():
-    import numba
-
-    from luxel.viewer.core import default_threads
-
-    assert default_threads() == max(1, numba.config.NUMBA_NUM_THREADS - 1)
-    v = Viewer(luxel.load(), resolution=(64, 64), spp=1, backend="software",
-               preview="cpu")  # fmt: skip
-    try:
-        assert v.progressive.threads == default_threads()
-    finally:
-        v.close()

@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import os
+import sys
+import threading
+
 import numpy as np
+import pytest
 
 import luxel
 from luxel.viewer.orbit import Orbit
-from luxel.viewer.progressive import PREVIEW_SCALE, Progressive, View
+from luxel.viewer.progressive import PREVIEW_SCALE, RENDER_NICE, Progressive, View
 
 RES = (24, 16)
 
@@ -63,3 +68,20 @@ def test_preview_is_a_cheap_upscaled_albedo():
     direct = luxel.render(scene, spp=1, integrator="albedo", resolution=small).pixels
     up = np.repeat(np.repeat(direct, PREVIEW_SCALE, axis=0), PREVIEW_SCALE, axis=1)
     np.testing.assert_array_equal(snap.image, up)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="per-thread nice: Linux")
+def test_worker_runs_at_lower_priority_than_the_ui():
+    scene = _scene()
+    base = os.getpriority(os.PRIO_PROCESS, 0)
+    prog = Progressive(scene, spp=1, nice=RENDER_NICE)
+    try:
+        prog.set_view(View(scene.camera, "albedo", None))
+        assert prog.wait(1)
+        tid = prog.worker_id
+        assert tid is not None and tid != threading.get_native_id()
+        assert os.getpriority(os.PRIO_PROCESS, tid) == min(19, base + RENDER_NICE)
+        # The calling (UI) thread keeps its priority.
+        assert os.getpriority(os.PRIO_PROCESS, threading.get_native_id()) == base
+    finally:
+        prog.close()
