@@ -5,6 +5,8 @@ Modules
 orbit        orbit, pan and zoom of the camera around a target
 events       input events and the JSON scripts of headless runs
 progressive  background rendering: passes accumulated, restarted when the view changes
+preview      the raster preview while the camera moves (luxel.raster, adaptive size)
+bump         the bump combo's choices, for the raster preview and the path tracer
 compose      drawing a frame (render image + UI panel) with OpenGL or in software
 core         ``Viewer``: state, input, panel and frames; needs no window
 headless     scripted runs that write the frames as PNG (CI)

@@ -2,7 +2,8 @@
 
 A GLFW window with an OpenGL 3.3 core context; its callbacks turn GLFW's input into
 :class:`~luxel.viewer.events.Event` lists, one per frame, and the viewer draws each
-frame straight into the window's framebuffer (no read-back). Both libraries are imported
+frame straight into the window's framebuffer (no read-back); the raster preview draws
+on the same context, offscreen (:mod:`luxel.viewer.preview`). Both libraries are imported
 here only, when a window is asked for, so luxel installs and runs without them
 (``pip install "luxel[gl]"`` brings both).
 
