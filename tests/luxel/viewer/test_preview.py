@@ -121,3 +121,27 @@ def test_scale_adapts_to_the_budget(bumped_plane):
         assert s == 1 or pixels * p._cost / (s - 1) ** 2 > p.budget_ms
     finally:
         v.close()
+
+
+def test_headless_cli_captures_the_raster_preview(tmp_path):
+    import json
+
+    from luxel.cli import main
+    from luxel.io.images import read_image
+
+    script = tmp_path / "drag.json"
+    script.write_text(json.dumps([
+        {"events": [{"kind": "move", "x": 300, "y": 120}], "wait_spp": 1},
+        {"events": [{"kind": "press"}, {"kind": "move", "x": 340, "y": 100}]},
+        {"events": [{"kind": "move", "x": 400, "y": 70}], "wait_spp": 1},
+    ]))  # fmt: skip
+    out = tmp_path / "frames"
+    args = ["view", "--resolution", "360x240", "--integrator", "albedo", "--spp", "2",
+            "--script", str(script), "--frames-out", str(out), "--backend", "gl",
+            "--preview", "raster"]  # fmt: skip
+    assert main(args) == 0
+    rest, first, second = (read_image(f) for f in sorted(out.glob("*.png")))
+    # The drag frames show the raster preview, moving with the camera (wait_spp does
+    # not hold them: the path tracer waits for the camera to rest).
+    assert np.abs(first[:, 300:] - rest[:, 300:]).mean() > 0.01
+    assert np.abs(second[:, 300:] - first[:, 300:]).mean() > 0.002
