@@ -8,17 +8,30 @@ keeps, so after ``n`` samples the image is bitwise the one ``luxel.render`` make
 ``i`` by the cap, not by ``n``; tests/luxel/viewer/test_progressive.py checks it).
 
 A *preview* job renders the ``albedo`` integrator once, 1 spp at a quarter of the
-resolution, and is shown upscaled: the cheap image shown while the camera moves. (The
-issue's raster preview needs the raster renderer of the derivative-maps issue.)
+resolution, and is shown upscaled: the image shown while the camera moves where the
+raster preview (:mod:`luxel.viewer.preview`) cannot be had. With ``cpu_preview=False``
+(the viewer has the raster preview) a preview view starts no job: the worker stops
+within one band and leaves the cores to the raster driver until the camera rests.
+
+A view's ``bump`` is a :mod:`luxel.viewer.bump` choice, applied to the compiled scene's
+bump rows (:func:`luxel.viewer.bump.apply_to_data`) without compiling it again.
 
 :class:`Progressive` runs jobs on a background thread and restarts whenever the view
 changes. The render kernels are Numba ``parallel`` functions, whose parallel region
 runs without the GIL: measured, the UI thread kept running every 9 ms or sooner while
 a path-tracing pass ran on both cores (docs/ui.md, "Viewer").
+
+On Linux the worker thread lowers its own scheduling priority (``nice``, default
+``RENDER_NICE``) before its first pass, so that the OpenMP threads it starts for the
+parallel kernels inherit it: when the UI thread and the render want the same core, the
+kernel scheduler gives it to the UI (a nice-10 thread weighs about a tenth of a
+nice-0 one in Linux's CFS), and the render takes whatever the UI leaves.
 """
 
 from __future__ import annotations
 
+import os
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -36,6 +49,7 @@ from luxel.samplers import SAMPLERS
 from luxel.scene.compile import compile_scene
 from luxel.scene.data import SceneData
 from luxel.scene.model import Scene
+from luxel.viewer.bump import SCENE, apply_to_data
 
 __all__ = ["View", "Job", "Snapshot", "Progressive", "PREVIEW_INTEGRATOR",
            "PREVIEW_SCALE"]  # fmt: skip
@@ -46,6 +60,8 @@ PREVIEW_INTEGRATOR = "albedo"
 PREVIEW_SCALE = 4
 #: Bands of rows per pass: how often a pass checks for a restart.
 BANDS = 8
+#: How much the worker lowers its priority (added to its nice value; Linux only).
+RENDER_NICE = 10
 
 
 @dataclass(frozen=True)
@@ -56,6 +72,7 @@ class View:
     integrator: str
     max_depth: int | None  # None: the integrator's default (or it has none)
     preview: bool = False
+    bump: str = SCENE  # a luxel.viewer.bump choice
 
 
 def _options(scene: Scene, integrator: str, max_depth: int | None) -> np.ndarray:
@@ -103,7 +120,7 @@ class Job:
             )
         self.view = view
         self.width, self.height = camera.resolution
-        self.data = data._replace(camera=camera.params())
+        self.data = apply_to_data(data, view.bump)._replace(camera=camera.params())
         self.opts = _options(scene, integrator, None if view.preview else view.max_depth)
         self.kernel = render_pass(integrator)
         settings = scene.settings
@@ -184,6 +201,12 @@ class Progressive:
         Render on a worker thread; otherwise the caller calls ``step``.
     threads : int, optional
         Numba threads of the render passes (default: all cores).
+    cpu_preview : bool
+        Render preview views (albedo, 1 spp, 1/4 resolution); with False a preview
+        view renders nothing (the caller draws its own preview).
+    nice : int, optional
+        Added to the worker thread's nice value (Linux; default ``RENDER_NICE``, 0
+        leaves it as it is).
     """
 
     def __init__(
@@ -193,6 +216,8 @@ class Progressive:
         spp: int,
         background: bool = True,
         threads: int | None = None,
+        cpu_preview: bool = True,
+        nice: int | None = None,
     ) -> None:
         if spp < 1:
             raise LuxelError(f"spp must be positive, got {spp}")
@@ -205,6 +230,10 @@ class Progressive:
         self.spp = spp
         self.data = compile_scene(scene)
         self.background = background
+        self.cpu_preview = cpu_preview
+        self.nice = RENDER_NICE if nice is None else nice
+        self.worker_id: int | None = None  # the worker's native thread id, once started
+        self._view: View | None = None
         w, h = scene.camera.resolution
         self._job: Job | None = None
         self._snapshot = Snapshot(np.zeros((h, w, 3), np.float32), None, 0, 0.0)
@@ -223,9 +252,12 @@ class Progressive:
     def set_view(self, view: View) -> None:
         """Render ``view`` from now on (a restart unless it is the current one)."""
         with self._cond:
-            if self._job is not None and self._job.view == view:
+            if self._view == view:
                 return
-            self._job = Job(self.scene, self.data, view, self.spp)
+            self._view = view
+            # A preview view without a CPU preview: no job, the current pass stops.
+            skip = view.preview and not self.cpu_preview
+            self._job = None if skip else Job(self.scene, self.data, view, self.spp)
             self._cond.notify_all()
 
     def snapshot(self) -> Snapshot:
@@ -298,6 +330,8 @@ class Progressive:
 
     def _run(self) -> None:
         try:
+            self.worker_id = threading.get_native_id()
+            _lower_priority(self.nice)
             if self.threads is not None:
                 # Numba's thread count is per calling thread: this sets the worker's.
                 numba.set_num_threads(self.threads)
@@ -313,3 +347,16 @@ class Progressive:
             with self._cond:
                 self._error = err
                 self._cond.notify_all()
+
+
+def _lower_priority(nice: int) -> None:
+    """Add ``nice`` to the calling thread's nice value (Linux, where a thread id is a
+    ``PRIO_PROCESS`` target; elsewhere nothing happens). Threads it starts later
+    inherit the value."""
+    if nice <= 0 or not sys.platform.startswith("linux"):
+        return
+    tid = threading.get_native_id()
+    try:
+        os.setpriority(os.PRIO_PROCESS, tid, os.getpriority(os.PRIO_PROCESS, tid) + nice)
+    except OSError:  # lowering one's priority is always allowed; be safe anyway
+        pass
