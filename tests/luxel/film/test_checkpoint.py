@@ -111,8 +111,12 @@ def test_sigkill_then_resume_is_bitwise_the_uninterrupted_render(tmp_path):
 
 @pytest.mark.skipif(os.name != "posix", reason="needs SIGINT")
 def test_ctrl_c_writes_the_checkpoint_and_the_partial_image(tmp_path):
-    proc = _luxel(*RENDER, cwd=tmp_path)
-    _wait_for_progress(tmp_path / "c.npz", 384)
+    # Far more samples than the render can finish before the signal (384 spp took
+    # under the polling interval on a quiet machine, and the render ended first).
+    spp = 100_000
+    argv = [str(spp) if a == "384" else a for a in RENDER]
+    proc = _luxel(*argv, cwd=tmp_path)
+    _wait_for_progress(tmp_path / "c.npz", spp)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
@@ -120,7 +124,7 @@ def test_ctrl_c_writes_the_checkpoint_and_the_partial_image(tmp_path):
     assert line.startswith("luxel: interrupted after") and "c.npz" in line
     partial = read_image(tmp_path / "out.exr")
     done = load_checkpoint(tmp_path / "c.npz").done
-    assert 0 < done < 384 and partial.shape == (48, 48, 3) and partial.mean() > 0
+    assert 0 < done < spp and partial.shape == (48, 48, 3) and partial.mean() > 0
     # The partial image is the checkpoint's film.
     cp = load_checkpoint(tmp_path / "c.npz")
     film = (cp.sums / cp.weights[..., None]).astype(np.float32)
