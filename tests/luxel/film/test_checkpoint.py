@@ -65,9 +65,18 @@ def test_corrupt_checkpoints_are_refused(tmp_path, damage):
         luxel.render(scene, spp=2, resolution=RES, resume=cp)
 
 
+def _default_sigint() -> None:
+    # A shell without job control starts background jobs with SIGINT ignored, and
+    # Python keeps an ignored SIGINT ignored (no KeyboardInterrupt): a test suite run
+    # that way would see the child ignore Ctrl-C. The child gets the default back.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _luxel(*args: str, cwd: Path) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "luxel", *args], cwd=cwd,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=_default_sigint if os.name == "posix" else None,
+                            )  # fmt: skip
 
 
 def _wait_for_progress(cp: Path, spp: int, timeout: float = 120.0) -> None:
@@ -111,8 +120,7 @@ def test_sigkill_then_resume_is_bitwise_the_uninterrupted_render(tmp_path):
 
 @pytest.mark.skipif(os.name != "posix", reason="needs SIGINT")
 def test_ctrl_c_writes_the_checkpoint_and_the_partial_image(tmp_path):
-    # Far more samples than the render can finish before the signal (384 spp took
-    # under the polling interval on a quiet machine, and the render ended first).
+    # Far more samples than the render could finish before the signal is handled.
     spp = 100_000
     argv = [str(spp) if a == "384" else a for a in RENDER]
     proc = _luxel(*argv, cwd=tmp_path)
