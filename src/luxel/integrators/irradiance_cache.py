@@ -105,7 +105,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 import time
 from pathlib import Path
 from typing import Any
@@ -136,17 +135,18 @@ from luxel.integrators.irradiance_records import (
     record_weight,
 )
 from luxel.integrators.nee import (
-    _occluded,
     emitter_mis_weight,
     env_mis_weight,
+    light_sample,
     sample_direct,
 )
 from luxel.integrators.path import trace
 from luxel.integrators.prepare import PrepareContext
-from luxel.lights import area_Le, env_Le, sample_li, select_light
-from luxel.materials import MAT_DIFFUSE, bsdf_eval, bsdf_is_delta, bsdf_sample
+from luxel.lights import area_Le, env_Le
+from luxel.materials import MAT_DIFFUSE, bsdf_is_delta, bsdf_sample
 from luxel.samplers import sample_1d, sample_2d
 from luxel.shapes.interaction import surface_interaction
+from luxel.util.atomic import atomic_path
 from luxel.util.borrow import borrow
 from luxel.util.jit import device, kernel
 from luxel.util.vecmath import (
@@ -297,28 +297,6 @@ def options_array(
 
 
 @device
-def _direct_at(scene, p, ng, wo_local, s, t, ns, tag, params, base, uc, u1, u2):
-    """Light-sampling estimate of reflected direct light at a gather hit (no MIS: the
-    gather never adds emission its BSDF would find, so light sampling counts alone)."""
-    light, pmf = select_light(scene, uc)
-    if light < 0 or pmf == 0.0:
-        return (0.0, 0.0, 0.0)
-    wi, Li, pdf, dist, is_delta, n_light = sample_li(scene, light, p, u1, u2)
-    if pdf == 0.0 or is_black(Li):
-        return (0.0, 0.0, 0.0)
-    wi_local = to_local(wi, s, t, ns)
-    f = bsdf_eval(tag, params, base, wo_local, wi_local)
-    if is_black(f):
-        return (0.0, 0.0, 0.0)
-    if sides_disagree(wi, to_world(wo_local, s, t, ns), ng, wi_local, wo_local):
-        return (0.0, 0.0, 0.0)
-    if _occluded(scene, p, ng, wi, dist, n_light):
-        return (0.0, 0.0, 0.0)
-    k = abs(wi_local[2]) / (pmf * pdf)
-    return (f[0] * Li[0] * k, f[1] * Li[1] * k, f[2] * Li[2] * k)
-
-
-@device
 def _gather_ray(scene, cache, o_p, o_ng, w, emitted, lookups, a, mode, gradients, uc, ul):
     """Radiance arriving at ``o_p`` from direction ``w`` and the hit distance.
 
@@ -352,8 +330,10 @@ def _gather_ray(scene, cache, o_p, o_ng, w, emitted, lookups, a, mode, gradients
     miss = 2 if lookups and tag != MAT_DIFFUSE else 0
     n_face = face_forward(ns, wo)
     if not bsdf_is_delta(tag, params):
-        Ld = _direct_at(scene, p, ng, wo_local, s, tt, ns, tag, params, base, uc, ul[0],
-                        ul[1])  # fmt: skip
+        # Light sampling alone (no MIS): the gather never counts the emission its
+        # BSDF would find, the final render's light sampling does.
+        Ld = light_sample(scene, p, ng, wo_local, s, tt, ns, tag, params, base, uc,
+                          ul[0], ul[1], False)  # fmt: skip
         L = (L[0] + Ld[0], L[1] + Ld[1], L[2] + Ld[2])
         if lookups and tag == MAT_DIFFUSE:
             E, wsum, used = interpolate(cache, p, n_face, a, mode, gradients)
@@ -1140,17 +1120,9 @@ def _header(ctx: PrepareContext) -> dict[str, Any]:
 
 
 def save_records(path: Path, records: Records, header: dict[str, Any]) -> None:
-    """Write ``records`` and ``header`` to ``path`` atomically (temp file + replace)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "wb") as fh:
-            np.savez(fh, header=np.array(json.dumps(header)), **records.arrays())
-        os.replace(tmp, path)
-    except OSError as err:
-        tmp.unlink(missing_ok=True)
-        raise LuxelError(f"cannot write the irradiance cache: {err.strerror}",
-                         file=path) from None  # fmt: skip
+    """Write ``records`` and ``header`` to ``path`` atomically (``util.atomic``)."""
+    with atomic_path(path, "the irradiance cache") as tmp, open(tmp, "wb") as fh:
+        np.savez(fh, header=np.array(json.dumps(header)), **records.arrays())
 
 
 def load_records(path: Path, header: dict[str, Any]) -> Records:

@@ -28,7 +28,7 @@ from luxel.util.jit import device
 from luxel.util.sampling import power_heuristic
 from luxel.util.vecmath import to_local, to_world
 
-__all__ = ["sample_direct", "emitter_mis_weight", "env_mis_weight"]
+__all__ = ["sample_direct", "light_sample", "emitter_mis_weight", "env_mis_weight"]
 
 
 @device
@@ -55,10 +55,24 @@ def sample_direct(
     ``(s, t, n)`` is the shading frame; ``dim`` the first of the three sample dimensions
     this estimate consumes (1 for the light choice, 2 for the point on it).
     """
-    light, pmf = select_light(scene, sample_1d(skind, seed, pixel, index, dim, spp))
+    uc = sample_1d(skind, seed, pixel, index, dim, spp)
+    u1, u2 = sample_2d(skind, seed, pixel, index, dim + 1, spp)
+    return light_sample(scene, p, ng, wo_local, s, t, n, tag, params, base, uc, u1, u2,
+                        True)  # fmt: skip
+
+
+@device
+def light_sample(scene, p, ng, wo_local, s, t, n, tag, params, base, uc, u1, u2, mis):
+    """Light-sampling estimate of reflected direct light at ``p`` from the uniform
+    numbers ``uc`` (light choice) and ``u1, u2`` (point on it).
+
+    With ``mis`` it is weighted by the power heuristic against BSDF sampling (the
+    caller counts the other half); without, it stands alone (``irradiance_cache``'s
+    gathers, which never count emission their BSDF would find).
+    """
+    light, pmf = select_light(scene, uc)
     if light < 0 or pmf == 0.0:
         return (0.0, 0.0, 0.0)
-    u1, u2 = sample_2d(skind, seed, pixel, index, dim + 1, spp)
     wi, Li, pdf, dist, is_delta, n_light = sample_li(scene, light, p, u1, u2)
     if pdf == 0.0 or is_black(Li):
         return (0.0, 0.0, 0.0)
@@ -72,7 +86,7 @@ def sample_direct(
         return (0.0, 0.0, 0.0)
     light_pdf = pmf * pdf
     cos_i = abs(wi_local[2])
-    if is_delta:
+    if is_delta or not mis:
         w = 1.0
     else:
         w = power_heuristic(light_pdf, bsdf_pdf(tag, params, base, wo_local, wi_local))
