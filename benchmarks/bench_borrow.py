@@ -2,7 +2,7 @@
 
 Numba increments and decrements the reference count of every array a function binds,
 and a device function taking the ``SceneData`` tuple binds all ~40 of them: hundreds of
-(non-inlined) reference-count calls per bounce. :func:`luxel.util.borrow.borrow`
+(non-inlined) reference-count calls per bounce. :func:`luxel.kernel.borrow.borrow`
 retypes the scene's arrays as arrays without reference counting. This script renders
 Bitterli's Cornell box through two otherwise identical bare kernels (one camera ray
 through each pixel centre per sample), one that borrows the scene and one that passes
@@ -26,11 +26,11 @@ import numpy as np
 import luxel
 from luxel.cameras.perspective import generate_ray
 from luxel.integrators import INTEGRATORS, radiance
+from luxel.kernel.borrow import borrow
 from luxel.scene.compile import compile_scene
 from luxel.scene.model import Scene
-from luxel.util.borrow import borrow
+from luxel.tools.validate import default_assets
 from luxel.util.jit import FASTMATH
-from luxel.validate import default_assets
 
 
 def make_kernel(tag: int, borrowed: bool):

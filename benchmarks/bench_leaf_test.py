@@ -40,8 +40,8 @@ from luxel.accel.traverse import _leaf_triangles as leaf_triangles
 from luxel.accel.traverse import _stack_float64 as stack_buffer
 from luxel.scene.compile import compile_scene
 from luxel.shapes.triangle import intersect_triangle
+from luxel.tools.validate import default_assets
 from luxel.util.jit import FASTMATH
-from luxel.validate import default_assets
 
 #: The grazing threshold of ``intersect_triangle`` (1e-12 rad, squared).
 GRAZING2 = 1e-24

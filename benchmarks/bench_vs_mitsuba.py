@@ -43,7 +43,7 @@ import luxel
 from luxel.film.filters import BoxFilter
 from luxel.io.images import read_image
 from luxel.scene.model import Scene
-from luxel.validate import default_assets, rel_mse
+from luxel.tools.validate import default_assets, rel_mse
 
 SCENE = "cornell-box-bitterli/scene_v3.xml"
 REFERENCE = "cornell-box-bitterli/TungstenRender.exr"
@@ -71,7 +71,7 @@ def luxel_renderer(path: Path, n: int, max_depth: int, box: bool):
 
 
 def mitsuba_renderer(path: Path, n: int, max_depth: int, variant: str, box: bool):
-    from luxel.peers import import_mitsuba
+    from luxel.tools.peers import import_mitsuba
 
     mi = import_mitsuba(variant)
     if mi.variant() != variant:

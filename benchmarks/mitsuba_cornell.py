@@ -10,7 +10,7 @@ Usage::
         [--spp 256] [--resolution 256] [--max-depth 65] [--threads 2]
 
 The ``llvm_ad_rgb`` variant needs an LLVM that Dr.Jit accepts (Debian's LLVM 15 aborts);
-the peers extra installs one and :mod:`luxel.peers` points Dr.Jit at it.
+the peers extra installs one and :mod:`luxel.tools.peers` points Dr.Jit at it.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
 
-    from luxel.peers import import_mitsuba
+    from luxel.tools.peers import import_mitsuba
 
     mi = import_mitsuba(args.variant)
     if args.threads:

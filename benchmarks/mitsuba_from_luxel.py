@@ -24,7 +24,7 @@ import numpy as np
 
 import luxel
 from luxel.materials import Conductor, Dielectric, Diffuse
-from luxel.peers import import_mitsuba
+from luxel.tools.peers import import_mitsuba
 
 
 def to_mitsuba(

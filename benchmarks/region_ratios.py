@@ -26,7 +26,7 @@ import numpy as np
 
 import luxel
 from luxel.io.images import read_image
-from luxel.validate import SCENES, default_assets
+from luxel.tools.validate import SCENES, default_assets
 
 #: (y0, y1, x0, x1) as fractions of the image height and width.
 REGIONS = {

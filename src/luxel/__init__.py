@@ -10,12 +10,12 @@ Quick use::
 
 from __future__ import annotations
 
+from luxel.api import render
 from luxel.errors import LuxelError
-from luxel.image import Image
-from luxel.renderer import render
+from luxel.rendering.image import Image
+from luxel.scene.formats.native import scene_from_dict
 from luxel.scene.loader import DEFAULT_SCENE, load
 from luxel.scene.model import Scene
-from luxel.scene.native import scene_from_dict
 
 __all__ = [
     "DEFAULT_SCENE",

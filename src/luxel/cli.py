@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 from typing import Any, NoReturn
 
-from luxel.argtypes import int_pair, positive_float, positive_int, resolution
+from luxel.commands.argtypes import int_pair, positive_float, positive_int, resolution
 
 __all__ = ["main"]
 
@@ -289,9 +289,9 @@ def _build_parser() -> argparse.ArgumentParser:
     i.add_argument(
         "scene", nargs="?", default=None, help="scene file (.toml, .pbrt or .xml)"
     )
-    from luxel.raster import command as raster_command
-    from luxel.textures import bake
-    from luxel.textures import compare as compare_bump
+    from luxel.commands import bake
+    from luxel.commands import raster as raster_command
+    from luxel.tools import compare_bump
 
     bake.add_parser(sub)._sub = "bake"  # type: ignore[attr-defined]
     raster_command.add_parser(sub)._sub = "raster"  # type: ignore[attr-defined]
@@ -423,7 +423,7 @@ def _build_parser() -> argparse.ArgumentParser:
         "ui-bench",
         help="measure the UI's feathered anti-aliasing against exact coverage and cairo",
         description="See `luxel ui-bench --help` (docs/ui.md).",
-        add_help=False,  # its own parser (luxel.ui.bench) explains every option
+        add_help=False,  # its own parser (luxel.tools.ui_bench) explains every option
     )
     u._sub = "ui-bench"  # type: ignore[attr-defined]
     v = sub.add_parser(
@@ -482,7 +482,7 @@ def _validate(args: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.table import Table
 
-    from luxel.validate import select_scenes, validate
+    from luxel.tools.validate import select_scenes, validate
 
     console = Console()
     results = validate(
@@ -566,7 +566,7 @@ def _resumed_argv(argv: list[str]) -> list[str]:
 
     rest = [a for a in argv[1:] if a not in ("-q", "--quiet")]
     if len(rest) == 2 and rest[0] == "--resume":
-        from luxel.film.checkpoint import load_checkpoint
+        from luxel.rendering.checkpoint import load_checkpoint
 
         stored = load_checkpoint(rest[1]).argv
         if not stored or stored[:1] != ["render"]:
@@ -579,7 +579,7 @@ def _resumed_argv(argv: list[str]) -> list[str]:
 def _kernels_cached(integrator: str) -> bool:
     """Whether Numba's on-disk cache already holds ``integrator``'s render kernel."""
     from luxel.integrators import INTEGRATORS
-    from luxel.renderer import render_pass
+    from luxel.rendering.job import render_pass
 
     if integrator not in INTEGRATORS:
         return True  # render() reports the unknown name
@@ -602,7 +602,7 @@ def _render(args: argparse.Namespace) -> int:
 
     import luxel
     from luxel.errors import LuxelError
-    from luxel.renderer import RenderInterrupted
+    from luxel.rendering.session import RenderInterrupted
 
     console = Console(stderr=True)
     scene = luxel.load(args.scene, defines=dict(args.define) or None)
@@ -758,11 +758,14 @@ class _Diagnostics:
         assert self.path is not None
         m = image.metadata
         options = dict(m["options"])
+        from luxel.scene.compile import compile_scene
+
         sized = type(scene)(
             **{**scene.__dict__,
                "camera": scene.camera.with_resolution(tuple(m["resolution"]))}
         )  # fmt: skip
-        overlay = diagnostic_image(image.pixels, sized, options=options, seed=m["seed"],
+        overlay = diagnostic_image(image.pixels, compile_scene(sized), options=options,
+                                   seed=m["seed"],
                                    cache_file=self.cache_file)  # fmt: skip
         write_image(self.path, overlay, srgb=False)
         if self._tmp is not None:
@@ -887,8 +890,8 @@ def main(argv: list[str] | None = None) -> int:
             sys.stderr.write(f"luxel: error: {err}\n")
             return EXIT_BAD_INPUT
     if argv[:1] == ["ui-bench"]:
-        # Its options belong to its own parser (luxel.ui.bench), --help included.
-        from luxel.ui.bench import main as ui_bench
+        # Its options belong to its own parser (luxel.tools.ui_bench), --help included.
+        from luxel.tools.ui_bench import main as ui_bench
 
         return ui_bench(argv[1:])
     parser = _build_parser()
@@ -901,17 +904,17 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "validate":
             return _validate(args)
         if args.command == "bake":
-            from luxel.textures import bake
+            from luxel.commands import bake
 
             return bake.run(args)
         if args.command == "view":
             return _view(args)
         if args.command == "raster":
-            from luxel.raster import command as raster_command
+            from luxel.commands import raster as raster_command
 
             return raster_command.run(args)
         if args.command == "compare-bump":
-            from luxel.textures import compare as compare_bump
+            from luxel.tools import compare_bump
 
             return compare_bump.run(args)
 

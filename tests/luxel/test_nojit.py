@@ -68,8 +68,8 @@ def test_nojit_render_matches_jit(integrator, sampler, spp, tmp_path):
 def test_disable_jit_leaves_plain_python_functions():
     """The subprocess really ran Python: the kernels are plain functions there."""
     code = (
-        "import types, luxel.renderer, luxel.integrators;"
-        "assert isinstance(luxel.renderer.render_pass('path'), types.FunctionType);"
+        "import types, luxel.rendering.job, luxel.integrators;"
+        "assert isinstance(luxel.rendering.job.render_pass('path'), types.FunctionType);"
         "assert isinstance(luxel.integrators.radiance, types.FunctionType)"
     )
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")

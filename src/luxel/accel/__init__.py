@@ -2,7 +2,7 @@
 
 - :mod:`luxel.accel.bvh`: binned-SAH build into flat depth-first arrays, ``sah_cost``.
 - :mod:`luxel.accel.geometry`: ``build_geometry``, validated primitives + BVH, the
-  :class:`~luxel.scene.data.Geometry` every kernel reads.
+  :class:`~luxel.kernel.scene_data.Geometry` every kernel reads.
 - :mod:`luxel.accel.traverse`: ``intersect_closest`` / ``intersect_any`` for kernels,
   batch ``trace_*`` kernels and brute-force references.
 

@@ -1,7 +1,7 @@
 """Binned SAH bounding volume hierarchy: build, flatten, and measure quality.
 
 Input is one axis-aligned box per primitive; output is the flattened depth-first node
-arrays of :class:`luxel.scene.data.Geometry` (``node_*`` and ``prims``), which
+arrays of :class:`luxel.kernel.scene_data.Geometry` (``node_*`` and ``prims``), which
 :mod:`luxel.accel.traverse` walks with a fixed-size stack.
 
 Algorithm

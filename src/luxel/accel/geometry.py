@@ -1,4 +1,4 @@
-"""Assemble the kernel-side :class:`~luxel.scene.data.Geometry`: primitives + BVH.
+"""Assemble the kernel-side :class:`~luxel.kernel.scene_data.Geometry`: primitives + BVH.
 
 :func:`build_geometry` takes triangle soups and spheres from the scene compiler, checks
 them, stores triangles as ``p0`` plus edges (float32), fills in missing normals and
@@ -35,12 +35,15 @@ import numpy as np
 
 from luxel.accel.bvh import build_bvh, pack_nodes
 from luxel.errors import LuxelError
-from luxel.scene.data import Geometry
-from luxel.shapes.triangle import round_down_f32, round_up_f32, triangle_bounds
+from luxel.kernel.scene_data import Geometry
+from luxel.shapes.triangle import (
+    DEFAULT_UV,
+    round_down_f32,
+    round_up_f32,
+    triangle_bounds,
+)
 
 __all__ = ["build_geometry", "primitive_bounds", "geometric_normals", "DEFAULT_UV"]
-
-DEFAULT_UV = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]], np.float32)
 
 
 def _element(names: Sequence[str] | Mapping[int, str] | None, sid: int) -> str:

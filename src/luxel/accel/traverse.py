@@ -1,4 +1,5 @@
-"""Ray queries against a :class:`~luxel.scene.data.Geometry`: closest hit and any hit.
+"""Ray queries against a :class:`~luxel.kernel.scene_data.Geometry`: closest and any
+hit.
 
 Per-ray device functions that kernels call, batch kernels over arrays of rays (tests,
 benchmarks, tools), and brute-force references that test every primitive.
@@ -45,9 +46,9 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from luxel.kernel.borrow import borrow
 from luxel.shapes.sphere import intersect_sphere
 from luxel.shapes.triangle import intersect_triangle
-from luxel.util.borrow import borrow
 from luxel.util.jit import FASTMATH, device, kernel
 
 __all__ = [

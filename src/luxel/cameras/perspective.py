@@ -81,11 +81,23 @@ from typing import Literal
 import numpy as np
 
 from luxel.errors import LuxelError
+from luxel.kernel.scene_data import CAMERA_PARAMS
 from luxel.util.jit import device
 from luxel.util.sampling import sample_uniform_disk_concentric
 from luxel.util.vecmath import add, madd, normalize, sub
 
-__all__ = ["FOV_AXES", "PerspectiveCamera", "generate_ray"]
+__all__ = [
+    "FOV_AXES",
+    "HEIGHT",
+    "PerspectiveCamera",
+    "WIDTH",
+    "camera_resolution",
+    "generate_ray",
+]
+
+#: Offsets of the image size in the camera row (layout: module docstring).
+WIDTH = 14
+HEIGHT = 15
 
 Vec3 = tuple[float, float, float]
 FovAxis = Literal["x", "y", "smaller", "larger", "diagonal"]
@@ -331,9 +343,6 @@ class PerspectiveCamera:
 
     def params(self) -> np.ndarray:
         """Kernel-side parameters, (CAMERA_PARAMS,) float64 (layout: module docstring)."""
-        # Imported here, not at the top: luxel.scene imports luxel.cameras.
-        from luxel.scene.data import CAMERA_PARAMS
-
         right, up, forward = self.frame()
         tan_x, tan_y = self.tan_half_fov()
         width, height = self.resolution
@@ -344,14 +353,19 @@ class PerspectiveCamera:
         p[9:12] = forward
         p[12] = tan_x
         p[13] = tan_y
-        p[14] = width
-        p[15] = height
+        p[WIDTH] = width
+        p[HEIGHT] = height
         p[16] = self.lens_radius
         p[17] = self.focus_distance
         p[18:21] = forward - tan_x * right + tan_y * up
         p[21:24] = right * (2.0 * tan_x / width)
         p[24:27] = -up * (2.0 * tan_y / height)
         return p
+
+
+def camera_resolution(camera: np.ndarray) -> tuple[int, int]:
+    """``(width, height)`` in pixels of a camera row (``SceneData.camera``)."""
+    return int(camera[WIDTH]), int(camera[HEIGHT])
 
 
 @device

@@ -17,7 +17,7 @@ module                          what
 :mod:`~.render`                 the task loop: submission, retries, progress
 ==============================  ======================================================
 
-What is shared with the workers: the :class:`~luxel.renderer.RenderJob`, i.e. the
+What is shared with the workers: the :class:`~luxel.rendering.job.RenderJob`, i.e. the
 compiled scene's arrays (meshes, textures, lights, BVH; each large array by its SHA-256,
 sent once per worker and kept there for later renders), the integrator's option row and,
 for an integrator with a pre-pass (``irradiance_cache``), the arrays that ``prepare``

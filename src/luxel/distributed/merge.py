@@ -1,7 +1,8 @@
 """The client's merge: passes added to the film in pass order, early ones held back.
 
 A cluster worker renders one canonical pass (or one tile of it) from zero and returns
-its sums (:mod:`luxel.renderer`, "Canonical passes"). The film must receive the passes
+its sums (:mod:`luxel.rendering.job`, "Canonical passes"). The film must receive the
+passes
 in pass order, because ``(S + p1) + p2`` and ``(S + p2) + p1`` round differently; so a
 pass that arrives before an earlier one is held until the gap is filled, and a pass cut
 into tiles is merged once all its tiles are in. Tiles are only placed side by side (no
@@ -18,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from luxel.renderer import Film, RenderJob
+from luxel.rendering.job import Film, RenderJob
 
 __all__ = ["PassResult", "PassMerger", "tile_rows"]
 

@@ -36,8 +36,8 @@ from luxel.distributed.worker import (
     split,
 )
 from luxel.errors import LuxelError
-from luxel.renderer import Film, RenderJob
-from luxel.util.jit import _source_digest
+from luxel.rendering.job import Film, RenderJob
+from luxel.util.jit import source_digest
 
 __all__ = ["render_on_cluster", "MAX_TRIES"]
 
@@ -50,7 +50,7 @@ class _Shipper:
 
     def __init__(self, client: Any, job: RenderJob) -> None:
         self.client = client
-        self.template, self.blobs = split(job, _source_digest())
+        self.template, self.blobs = split(job, source_digest())
         self.template_bytes = len(pickle.dumps(self.template, protocol=5))
         arrays = sum(a.nbytes for a in self.blobs.values())
         self.scene_bytes = self.template_bytes + arrays

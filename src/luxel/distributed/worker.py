@@ -1,7 +1,7 @@
 """What runs on a cluster worker: a content-addressed array store and the pass task.
 
 Scenes travel once per worker
-    A render's :class:`~luxel.renderer.RenderJob` is split on the client
+    A render's :class:`~luxel.rendering.job.RenderJob` is split on the client
     (:func:`split`): every array of the compiled scene and of the pre-pass's output of
     at least ``BLOB_BYTES`` (meshes, BVH, textures, environment maps, irradiance
     records) is replaced by a reference to its SHA-256; what remains is a small
@@ -33,9 +33,9 @@ import numba
 import numpy as np
 
 from luxel.distributed.merge import PassResult
-from luxel.film.checkpoint import _digest
-from luxel.renderer import RenderJob
-from luxel.util.jit import _source_digest
+from luxel.rendering.checkpoint import update_digest
+from luxel.rendering.job import RenderJob
+from luxel.util.jit import source_digest
 
 __all__ = [
     "SceneMissing",
@@ -92,7 +92,7 @@ class Template:
 
 @functools.cache
 def _sources() -> str:
-    return _source_digest()
+    return source_digest()
 
 
 def _hash(a: np.ndarray) -> str:
@@ -126,7 +126,7 @@ def split(job: RenderJob, sources: str) -> tuple[Template, dict[str, np.ndarray]
     h = hashlib.sha256(sources.encode())
     for name in small.__dataclass_fields__:
         h.update(name.encode())
-        _digest(getattr(small, name), h)  # a Ref hashes as its repr: its SHA-256
+        update_digest(getattr(small, name), h)  # a Ref hashes as its repr: its SHA-256
     return Template(small, sources, h.hexdigest()), blobs
 
 

@@ -23,11 +23,14 @@ name              what it computes
 from __future__ import annotations
 
 from types import ModuleType
+from typing import Any
 
+import numpy as np
 from numba.core import types
 from numba.core.errors import TypingError
 from numba.extending import overload
 
+from luxel.errors import LuxelError
 from luxel.integrators import (
     albedo,
     ao,
@@ -39,7 +42,7 @@ from luxel.integrators import (
     randomwalk,
 )
 
-__all__ = ["INTEGRATORS", "radiance"]
+__all__ = ["INTEGRATORS", "radiance", "resolve_options"]
 
 INTEGRATORS: dict[str, ModuleType] = {
     "albedo": albedo,
@@ -55,6 +58,28 @@ INTEGRATORS: dict[str, ModuleType] = {
 _BY_TAG: dict[int, ModuleType] = {module.TAG: module for module in INTEGRATORS.values()}
 if len(_BY_TAG) != len(INTEGRATORS):
     raise ImportError("two integrators share a TAG")
+
+
+def resolve_options(name: str, overrides: dict[str, Any]) -> np.ndarray:
+    """The option row of integrator ``name`` with ``overrides`` (names to values).
+
+    Raises
+    ------
+    LuxelError
+        An unknown option name (the valid ones are listed) or an invalid value.
+    """
+    module = INTEGRATORS[name]
+    known = module.OPTIONS
+    for key in overrides:
+        if key not in known:
+            valid = ", ".join(known) or "none"
+            raise LuxelError(
+                f"unknown option {key!r} for integrator {name!r} (valid: {valid})"
+            )
+    try:
+        return module.options_array(**overrides)
+    except (ValueError, TypeError) as err:
+        raise LuxelError(f"integrator {name!r}: {err}") from None
 
 
 def radiance(

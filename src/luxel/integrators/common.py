@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from luxel.cameras.differentials import hit_differentials
+from luxel.cameras.perspective import WIDTH
 from luxel.textures.bump import (
     BUMP_HEIGHT,
     BUMP_NORMAL,
@@ -167,7 +168,7 @@ def bumped_normal_at_camera_hit(
     b = scene.mat_bump[mat]
     if b < 0:
         return ns
-    width = int(scene.camera[14])
+    width = int(scene.camera[WIDTH])
     return _bump_camera(scene.bump_texels, scene.bump_info, scene.tri_tangent, width, b,
                         p, ns, dpdu, dpdv, u, v, prim, b1, b2, d, rx_o, rx_d, ry_o,
                         ry_d, pixel)  # fmt: skip

@@ -114,7 +114,7 @@ import numpy as np
 
 from luxel.accel.traverse import intersect_closest
 from luxel.cameras.differentials import hit_differentials
-from luxel.cameras.perspective import generate_ray
+from luxel.cameras.perspective import camera_resolution, generate_ray
 from luxel.errors import LuxelError
 from luxel.integrators.common import (
     base_color,
@@ -142,12 +142,13 @@ from luxel.integrators.nee import (
 )
 from luxel.integrators.path import trace
 from luxel.integrators.prepare import PrepareContext
+from luxel.kernel.borrow import borrow
+from luxel.kernel.scene_data import SceneData
 from luxel.lights import area_Le, env_Le
 from luxel.materials import MAT_DIFFUSE, bsdf_is_delta, bsdf_sample
 from luxel.samplers import sample_1d, sample_2d
 from luxel.shapes.interaction import surface_interaction
 from luxel.util.atomic import atomic_path
-from luxel.util.borrow import borrow
 from luxel.util.jit import device, kernel
 from luxel.util.vecmath import (
     coordinate_system,
@@ -1210,7 +1211,7 @@ def prepare(ctx: PrepareContext) -> tuple[tuple, dict[str, Any]]:
 
 def diagnostic_image(
     image: np.ndarray,
-    scene,
+    data: SceneData,
     *,
     records: Records | None = None,
     options: dict[str, Any] | None = None,
@@ -1223,7 +1224,8 @@ def diagnostic_image(
     ----------
     image : (h, w, 3) float
         A render of ``scene`` at its camera's resolution (linear; tone mapped here).
-    scene : Scene
+    data : SceneData
+        The compiled scene the image was rendered from (its camera sets the size).
     records : Records, optional
         Records to show; by default they are built (or loaded from ``cache_file``)
         with ``options`` and ``seed``, exactly as a render would.
@@ -1234,13 +1236,10 @@ def diagnostic_image(
     (large) map of the weighted mean influence radius at each pixel's first diffuse
     point (black where no record covers it), with dots at the records' pixels.
     """
-    from luxel.scene.compile import compile_scene
-
-    data = compile_scene(scene)
     opts = options_array(**(options or {}))
-    width, height = scene.camera.resolution
+    width, height = camera_resolution(data.camera)
     ctx = PrepareContext(
-        scene=scene, data=data, opts=opts, options=dict(options or {}), sampler=0,
+        data=data, opts=opts, options=dict(options or {}), sampler=0,
         seed=seed, spp=1, resolution=(width, height), window=(0, 0, width, height),
         cache_file=None if cache_file is None else Path(cache_file),
     )  # fmt: skip

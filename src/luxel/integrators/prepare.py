@@ -8,7 +8,7 @@ irradiance cache's records, a photon map) also defines::
 which :func:`luxel.render` calls once, after the scene is compiled and the thread count
 set, before the first pass. It returns ``(aux, info)``: ``aux`` is a tuple of arrays (or
 numbers) that every call of its ``li`` receives, as ``li(scene, opts, aux, o, d, ...)``,
-read-only and borrowed (:mod:`luxel.util.borrow`); ``info`` is a dict of plain values
+read-only and borrowed (:mod:`luxel.kernel.borrow`); ``info`` is a dict of plain values
 (statistics, timings) merged into the image's metadata under ``"prepare"``. ``prepare``
 may launch its own kernels; whatever it computes must depend only on the context, so an
 image stays a function of the seed and the sample count.
@@ -22,8 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from luxel.scene.data import SceneData
-from luxel.scene.model import Scene
+from luxel.kernel.scene_data import SceneData
 
 __all__ = ["PrepareContext"]
 
@@ -34,8 +33,6 @@ class PrepareContext:
 
     Attributes
     ----------
-    scene : Scene
-        The scene as given (camera with the render's resolution).
     data : SceneData
         The compiled scene the kernels read.
     opts : (N,) float64
@@ -55,7 +52,6 @@ class PrepareContext:
         Where to load and save what ``prepare`` builds (``luxel render --cache-file``).
     """
 
-    scene: Scene
     data: SceneData
     opts: np.ndarray
     options: dict[str, Any]

@@ -17,7 +17,7 @@ directional lights are delta lights at infinity, not environments.
 
 Python side
     :func:`compile_lights` turns a list of light objects into the light fields of
-    :class:`luxel.scene.data.SceneData`; the scene compiler applies them with
+    :class:`luxel.kernel.scene_data.SceneData`; the scene compiler applies them with
     ``empty_scene_data(...)._replace(**fields)``.
 
 Light selection (pbrt-v4 12.6, power light sampler)
@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from luxel.errors import LuxelError
+from luxel.kernel.scene_data import LIGHT_PARAMS, Geometry, empty_scene_data
 from luxel.lights.area import (
     AreaLight,
     area_light_Le,
@@ -72,7 +73,6 @@ from luxel.lights.envmap import (
 )
 from luxel.lights.point import PointLight, compile_point, point_light_sample_li
 from luxel.lights.spot import SpotLight, compile_spot, spot_light_sample_li
-from luxel.scene.data import LIGHT_PARAMS, Geometry, empty_scene_data
 from luxel.util.distribution import build_cdf, discrete_pmf, sample_discrete
 from luxel.util.jit import device
 
@@ -135,7 +135,7 @@ def compile_lights(
     *,
     n_shapes: int | None = None,
 ) -> dict[str, Any]:
-    """The light fields of :class:`~luxel.scene.data.SceneData`.
+    """The light fields of :class:`~luxel.kernel.scene_data.SceneData`.
 
     Parameters
     ----------

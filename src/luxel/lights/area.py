@@ -45,8 +45,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from luxel.errors import LuxelError
+from luxel.kernel.scene_data import LIGHT_PARAMS, Geometry
 from luxel.lights.validation import nonnegative, vec3
-from luxel.scene.data import LIGHT_PARAMS, Geometry
 from luxel.shapes.interaction import FLAG_FLIP_NORMALS, FLAG_HAS_NORMALS
 from luxel.util.color import luminance
 from luxel.util.distribution import sample_discrete_ends

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from luxel.errors import LuxelError
-from luxel.scene.data import LIGHT_PARAMS, NO_NORMAL
+from luxel.kernel.scene_data import LIGHT_PARAMS, NO_NORMAL
 from luxel.util.color import luminance
 from luxel.util.jit import device
 from luxel.util.sampling import INV_4PI, sample_uniform_sphere

@@ -37,8 +37,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from luxel.kernel.scene_data import LIGHT_PARAMS, NO_NORMAL
 from luxel.lights.validation import nonnegative, unit_vector, vec3
-from luxel.scene.data import LIGHT_PARAMS, NO_NORMAL
 from luxel.util.color import luminance
 from luxel.util.jit import device
 

@@ -45,8 +45,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from luxel.errors import LuxelError
+from luxel.kernel.scene_data import LIGHT_PARAMS, NO_NORMAL
 from luxel.lights.constant import environment_power
-from luxel.scene.data import LIGHT_PARAMS, NO_NORMAL
 from luxel.util.color import luminance
 from luxel.util.distribution import build_cdf_2d, continuous_2d_pdf, sample_continuous_2d
 from luxel.util.jit import device

@@ -52,9 +52,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from luxel.errors import LuxelError
+from luxel.kernel.scene_data import LIGHT_PARAMS
 from luxel.lights.point import point_light_sample_li
 from luxel.lights.validation import nonnegative, unit_vector, vec3
-from luxel.scene.data import LIGHT_PARAMS
 from luxel.util.color import luminance
 from luxel.util.jit import device
 

@@ -46,14 +46,10 @@ Python side
 
 from __future__ import annotations
 
-import math
-import numbers
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import fields as dataclass_fields
 from os import PathLike
 from typing import Any
-
-import numpy as np
 
 from luxel.errors import LuxelError
 from luxel.materials.blinn_phong import (
@@ -238,67 +234,3 @@ def make_material(
         return cls(**values)
     except LuxelError as err:
         raise LuxelError(err.problem, file=file, element=element) from None
-
-
-# ---- Validation helpers for the material dataclasses --------------------------------
-
-
-def _is_number(value: object) -> bool:
-    return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
-
-
-def _check_range(
-    name: str, value: float, lo: float | None, lo_open: bool, hi: float | None
-) -> None:
-    if not math.isfinite(value):
-        raise LuxelError(f"{name!r} must be finite, got {value!r}")
-    if lo is not None and (value <= lo if lo_open else value < lo):
-        raise LuxelError(
-            f"{name!r} must be {'>' if lo_open else '>='} {lo:g}, got {value!r}"
-        )
-    if hi is not None and value > hi:
-        raise LuxelError(f"{name!r} must be <= {hi:g}, got {value!r}")
-
-
-def _real(
-    name: str,
-    value: object,
-    *,
-    lo: float | None = None,
-    lo_open: bool = False,
-    hi: float | None = None,
-) -> float:
-    """``value`` as a float in the given range, or a LuxelError naming ``name``."""
-    if not _is_number(value):
-        raise LuxelError(f"{name!r} must be a number, got {value!r}")
-    x = float(value)  # type: ignore[arg-type]
-    _check_range(name, x, lo, lo_open, hi)
-    return x
-
-
-def _rgb(
-    name: str,
-    value: object,
-    *,
-    lo: float = 0.0,
-    lo_open: bool = False,
-    hi: float | None = None,
-) -> tuple[float, float, float]:
-    """``value`` (one number, or three) as an RGB tuple with every channel in range."""
-    if _is_number(value):
-        x = float(value)  # type: ignore[arg-type]
-        _check_range(name, x, lo, lo_open, hi)
-        return (x, x, x)
-    if isinstance(value, np.ndarray):
-        value = value.tolist()
-    if (
-        not isinstance(value, Sequence)
-        or isinstance(value, str)
-        or len(value) != 3
-        or not all(_is_number(c) for c in value)
-    ):
-        raise LuxelError(f"{name!r} must be a number or 3 numbers (RGB), got {value!r}")
-    rgb = (float(value[0]), float(value[1]), float(value[2]))
-    for c in rgb:
-        _check_range(name, c, lo, lo_open, hi)
-    return rgb

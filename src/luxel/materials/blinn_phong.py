@@ -78,7 +78,8 @@ from typing import ClassVar
 import numpy as np
 
 from luxel.errors import LuxelError
-from luxel.scene.data import MAT_PARAMS
+from luxel.kernel.scene_data import MAT_PARAMS
+from luxel.materials.validation import real, rgb
 from luxel.util.jit import device
 from luxel.util.sampling import INV_PI, sample_cosine_hemisphere
 from luxel.util.vecmath import luminance, normalize, reflect
@@ -129,10 +130,9 @@ class BlinnPhong:
     tag: ClassVar[int] = MAT_BLINN_PHONG
 
     def __post_init__(self) -> None:
-        from luxel.materials import _real, _rgb  # the package imports this module first
 
-        kd = _rgb("diffuse", self.diffuse, hi=1.0)
-        ks = _rgb("specular", self.specular, hi=1.0)
+        kd = rgb("diffuse", self.diffuse, hi=1.0)
+        ks = rgb("specular", self.specular, hi=1.0)
         if any(d + s > 1.0 for d, s in zip(kd, ks, strict=True)):
             raise LuxelError(
                 f"'diffuse' + 'specular' must be <= 1 per channel to conserve energy "
@@ -140,7 +140,7 @@ class BlinnPhong:
             )
         object.__setattr__(self, "diffuse", kd)
         object.__setattr__(self, "specular", ks)
-        object.__setattr__(self, "exponent", _real("exponent", self.exponent, lo=0.0))
+        object.__setattr__(self, "exponent", real("exponent", self.exponent, lo=0.0))
         if self.normalization not in NORMALIZATIONS:
             raise LuxelError(
                 f"'normalization' must be one of {', '.join(NORMALIZATIONS)} "

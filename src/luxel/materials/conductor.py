@@ -56,6 +56,7 @@ from typing import ClassVar
 import numpy as np
 
 from luxel.errors import LuxelError
+from luxel.kernel.scene_data import MAT_PARAMS
 from luxel.materials.fresnel import fresnel_conductor
 from luxel.materials.microfacet import (
     DISTRIBUTIONS,
@@ -66,7 +67,7 @@ from luxel.materials.microfacet import (
     mf_pdf,
     mf_sample,
 )
-from luxel.scene.data import MAT_PARAMS
+from luxel.materials.validation import real, rgb
 from luxel.util.jit import device
 from luxel.util.vecmath import normalize, reflect
 
@@ -117,7 +118,6 @@ class Conductor:
     tag: ClassVar[int] = MAT_CONDUCTOR
 
     def __post_init__(self) -> None:
-        from luxel.materials import _real, _rgb  # the package imports this module first
 
         if not isinstance(self.material, str):
             raise LuxelError(f"'material' must be a metal name, got {self.material!r}")
@@ -130,17 +130,17 @@ class Conductor:
             )
         eta, k = METALS[key]
         if self.eta is not None:
-            eta = _rgb("eta", self.eta, lo=0.0, lo_open=True)
+            eta = rgb("eta", self.eta, lo=0.0, lo_open=True)
         if self.k is not None:
-            k = _rgb("k", self.k)
+            k = rgb("k", self.k)
         if self.distribution not in DISTRIBUTIONS:
             raise LuxelError(
                 f"unknown 'distribution' {self.distribution!r}; known: "
                 + ", ".join(DISTRIBUTIONS)
             )
-        alpha = _real("alpha", self.alpha, lo=0.0)
-        ax = alpha if self.alpha_x is None else _real("alpha_x", self.alpha_x, lo=0.0)
-        ay = alpha if self.alpha_y is None else _real("alpha_y", self.alpha_y, lo=0.0)
+        alpha = real("alpha", self.alpha, lo=0.0)
+        ax = alpha if self.alpha_x is None else real("alpha_x", self.alpha_x, lo=0.0)
+        ay = alpha if self.alpha_y is None else real("alpha_y", self.alpha_y, lo=0.0)
         for name, value in (
             ("material", key),
             ("eta", eta),
@@ -150,7 +150,7 @@ class Conductor:
             ("alpha_y", ay),
             (
                 "specular_reflectance",
-                _rgb("specular_reflectance", self.specular_reflectance, hi=1.0),
+                rgb("specular_reflectance", self.specular_reflectance, hi=1.0),
             ),
         ):
             object.__setattr__(self, name, value)

@@ -45,8 +45,9 @@ from typing import ClassVar
 import numpy as np
 
 from luxel.errors import LuxelError
+from luxel.kernel.scene_data import MAT_PARAMS
 from luxel.materials.fresnel import fresnel_dielectric, refract
-from luxel.scene.data import MAT_PARAMS
+from luxel.materials.validation import real, rgb
 from luxel.util.jit import device
 
 __all__ = [
@@ -82,7 +83,6 @@ IOR_TABLE: dict[str, float] = {
 
 
 def _ior(name: str, value: float | str) -> float:
-    from luxel.materials import _real  # the package imports this module first
 
     if isinstance(value, str):
         try:
@@ -91,7 +91,7 @@ def _ior(name: str, value: float | str) -> float:
             raise LuxelError(
                 f"unknown IOR name {value!r} for {name!r}; known: {', '.join(IOR_TABLE)}"
             ) from None
-    return _real(name, value, lo=0.0, lo_open=True)
+    return real(name, value, lo=0.0, lo_open=True)
 
 
 @dataclass(frozen=True)
@@ -106,12 +106,11 @@ class Dielectric:
     tag: ClassVar[int] = MAT_DIELECTRIC
 
     def __post_init__(self) -> None:
-        from luxel.materials import _rgb  # the package imports this module first
 
         object.__setattr__(self, "int_ior", _ior("int_ior", self.int_ior))
         object.__setattr__(self, "ext_ior", _ior("ext_ior", self.ext_ior))
         for name in ("specular_reflectance", "specular_transmittance"):
-            object.__setattr__(self, name, _rgb(name, getattr(self, name), hi=1.0))
+            object.__setattr__(self, name, rgb(name, getattr(self, name), hi=1.0))
 
     @property
     def eta(self) -> float:

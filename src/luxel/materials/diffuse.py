@@ -27,7 +27,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from luxel.scene.data import MAT_PARAMS
+from luxel.kernel.scene_data import MAT_PARAMS
+from luxel.materials.validation import rgb
 from luxel.util.jit import device
 from luxel.util.sampling import INV_PI, sample_cosine_hemisphere
 
@@ -45,10 +46,9 @@ class Diffuse:
     tag: ClassVar[int] = MAT_DIFFUSE
 
     def __post_init__(self) -> None:
-        from luxel.materials import _rgb  # the package imports this module first
 
         object.__setattr__(
-            self, "reflectance", _rgb("reflectance", self.reflectance, hi=1.0)
+            self, "reflectance", rgb("reflectance", self.reflectance, hi=1.0)
         )
 
     def params(self) -> np.ndarray:

@@ -29,7 +29,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from luxel.scene.data import MAT_PARAMS
+from luxel.kernel.scene_data import MAT_PARAMS
+from luxel.materials.validation import rgb
 from luxel.util.jit import device
 
 __all__ = ["MAT_MIRROR", "Mirror", "mirror_eval", "mirror_pdf", "mirror_sample"]
@@ -46,10 +47,9 @@ class Mirror:
     tag: ClassVar[int] = MAT_MIRROR
 
     def __post_init__(self) -> None:
-        from luxel.materials import _rgb  # the package imports this module first
 
         object.__setattr__(
-            self, "reflectance", _rgb("reflectance", self.reflectance, hi=1.0)
+            self, "reflectance", rgb("reflectance", self.reflectance, hi=1.0)
         )
 
     def params(self) -> np.ndarray:

@@ -1,6 +1,6 @@
 """The real-time raster pipeline: the same scenes and camera as the path tracer, on GL.
 
-``luxel raster SCENE -o out.png`` (:mod:`luxel.raster.command`) draws a scene with
+``luxel raster SCENE -o out.png`` (:mod:`luxel.commands.raster`) draws a scene with
 OpenGL 4.5 core through moderngl on a headless EGL context (Mesa's llvmpipe without a
 GPU), with Lambert + normalised Blinn-Phong shading, the scene's lights (area lights
 approximated by point samples) and every bump method of :mod:`luxel.textures.bump`

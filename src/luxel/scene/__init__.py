@@ -1,7 +1,6 @@
-"""Scenes: the Python model (``model``), the native TOML format (``native``), loading by
-file extension (``loader``), and compilation (``compile``) to the kernel arrays
-(``data``).
+"""Scenes: the Python model (``model``), compilation to the kernel arrays (``compile``,
+producing :class:`luxel.kernel.scene_data.SceneData`), the file formats (``formats``)
+and loading by file extension (``loader``).
 
-This package's ``__init__`` imports nothing, so kernels can import ``luxel.scene.data``
-without pulling in the parsers.
+This package sits above the renderer: it builds what the kernels read and hands it down.
 """

@@ -2,7 +2,8 @@
 
 Order of work: materials and textures get rows, shapes become triangles and spheres with
 shape ids, the BVH is built over them, emissive shapes become area lights, and the camera
-is reduced to its parameter array. The result is a :class:`~luxel.scene.data.SceneData`.
+is reduced to its parameter array. The result is a
+:class:`~luxel.kernel.scene_data.SceneData`.
 """
 
 from __future__ import annotations
@@ -11,8 +12,8 @@ import numpy as np
 
 from luxel.accel.geometry import DEFAULT_UV, build_geometry, geometric_normals
 from luxel.errors import LuxelError
+from luxel.kernel.scene_data import SceneData, empty_scene_data
 from luxel.lights import AreaLight, compile_lights
-from luxel.scene.data import SceneData, empty_scene_data
 from luxel.scene.model import Scene
 from luxel.shapes.interaction import FLAG_FLIP_NORMALS, FLAG_HAS_NORMALS
 from luxel.shapes.tangents import vertex_tangents

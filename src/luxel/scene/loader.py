@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from luxel.errors import LuxelError
+from luxel.scene.formats.native import load_toml
 from luxel.scene.model import Scene
-from luxel.scene.native import load_toml
 
 __all__ = ["DEFAULT_SCENE", "load"]
 
@@ -15,13 +15,13 @@ DEFAULT_SCENE = Path(__file__).parent / "default" / "cornell-box.toml"
 
 
 def _load_pbrt(path: Path) -> Scene:
-    from luxel.scene.pbrt import load_pbrt
+    from luxel.scene.formats.pbrt import load_pbrt
 
     return load_pbrt(path)
 
 
 def _load_mitsuba(path: Path, defines: dict[str, str] | None = None) -> Scene:
-    from luxel.scene.mitsuba import load_mitsuba
+    from luxel.scene.formats.mitsuba import load_mitsuba
 
     return load_mitsuba(path, defines=defines)
 

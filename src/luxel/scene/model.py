@@ -3,7 +3,7 @@
 A :class:`Scene` is what ``luxel.load`` returns and ``luxel.render`` takes. It holds
 world-space shapes, named materials, lights, the camera, the film and the default render
 settings. :func:`luxel.scene.compile.compile_scene` turns it into the flat
-:class:`~luxel.scene.data.SceneData` that kernels read.
+:class:`~luxel.kernel.scene_data.SceneData` that kernels read.
 """
 
 from __future__ import annotations

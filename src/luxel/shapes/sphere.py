@@ -1,6 +1,7 @@
 """Ray-sphere intersection, numerically robust.
 
-A sphere is a centre and a radius (float64, :class:`luxel.scene.data.Geometry`). The ray
+A sphere is a centre and a radius (float64,
+:class:`luxel.kernel.scene_data.Geometry`). The ray
 ``o + t d`` meets it where ``a t^2 - 2 b' t + c = 0`` with ``f = o - center``,
 ``a = d . d``, ``b' = -f . d`` and ``c = f . f - r^2``.
 

@@ -332,7 +332,7 @@ def vertex_tangents(
 
     Meshes without normals use each face's geometric normal at its corners (what
     luxel shades with); meshes without uvs get the default (0,0), (1,0), (1,1) per
-    triangle (``luxel.accel.geometry.DEFAULT_UV``).
+    triangle (``luxel.shapes.triangle.DEFAULT_UV``).
     """
     idx = np.asarray(indices, np.int64)
     tris = np.asarray(positions, np.float64)[idx]
@@ -344,7 +344,7 @@ def vertex_tangents(
     else:
         corner_n = np.asarray(normals, np.float64)[idx]
     if uvs is None:
-        from luxel.accel.geometry import DEFAULT_UV
+        from luxel.shapes.triangle import DEFAULT_UV
 
         corner_uv = np.broadcast_to(np.asarray(DEFAULT_UV, np.float64), (len(idx), 3, 2))
     else:

@@ -1,7 +1,8 @@
 """Ray-triangle intersection on precomputed edges, and triangle bounding boxes.
 
 A triangle is stored as its first vertex ``p0`` and the edges ``e1 = p1 - p0``,
-``e2 = p2 - p0`` (float32, :class:`luxel.scene.data.Geometry`); precomputing the edges
+``e2 = p2 - p0`` (float32, :class:`luxel.kernel.scene_data.Geometry`); precomputing the
+edges
 makes the test 1.5x faster (PERFORMANCE.md). A point of the triangle is
 ``p0 + b1 e1 + b2 e2`` with barycentrics ``b1, b2 >= 0``, ``b1 + b2 <= 1``; ``b1`` and
 ``b2`` weight ``p1`` and ``p2``, and ``b0 = 1 - b1 - b2`` weights ``p0``.
@@ -39,7 +40,11 @@ import numpy as np
 
 from luxel.util.jit import FASTMATH, device
 
-__all__ = ["intersect_triangle", "triangle_bounds"]
+__all__ = ["intersect_triangle", "triangle_bounds", "DEFAULT_UV"]
+
+#: The texture coordinates of a triangle without any: pbrt-v4's default
+#: (0, 0), (1, 0), (1, 1) at its three vertices.
+DEFAULT_UV = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]], np.float32)
 
 #: Squared sine of the smallest angle between a ray and a triangle's plane that can hit:
 #: rays closer to the plane than 1e-12 rad miss (their hit would be rounding noise).

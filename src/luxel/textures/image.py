@@ -23,7 +23,8 @@ Lookup convention (the same as OpenGL's ``GL_REPEAT`` with ``GL_LINEAR`` / ``GL_
     wrapping across the edges (Heckbert, "Survey of Texture Mapping", IEEE CG&A 1986,
     section 5; pbrt-v4 ``Image::Bilerp``).
 
-Kernel-side layout (``SceneData.tex_texels`` / ``tex_info``, see ``luxel.scene.data``)
+Kernel-side layout (``SceneData.tex_texels`` / ``tex_info``, see
+``luxel.kernel.scene_data``)
     :func:`build_texture_table` concatenates all textures' texels, row 0 = top, as one
     flat float32 array; ``tex_info[k] = (offset in floats, width, height, filter, su, sv,
     du, dv)`` (float64; the integers are exact) with filter 0 nearest, 1 bilinear. An

@@ -2,7 +2,7 @@
 
 A kill at any moment leaves either the old file or the new one, never a torn one, and
 a failed write leaves nothing behind (the house rule for outputs; the images of
-:mod:`luxel.io.images` and the checkpoints of :mod:`luxel.film.checkpoint` use it).
+:mod:`luxel.io.images` and the checkpoints of :mod:`luxel.rendering.checkpoint` use it).
 """
 
 from __future__ import annotations

@@ -17,10 +17,10 @@ from pathlib import Path
 
 import numba
 
-__all__ = ["FASTMATH", "cache_dir", "device", "kernel"]
+__all__ = ["FASTMATH", "cache_dir", "device", "kernel", "source_digest"]
 
 
-def _source_digest() -> str:
+def source_digest() -> str:
     """Hash of every luxel source file.
 
     Numba's cache checks only a function's own file, so a kernel that inlines helpers
@@ -42,7 +42,7 @@ def _configure_cache() -> str:
     if os.environ.get("NUMBA_CACHE_DIR"):
         return os.environ["NUMBA_CACHE_DIR"]
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    path = base / "luxel" / "numba" / _source_digest()
+    path = base / "luxel" / "numba" / source_digest()
     numba.config.CACHE_DIR = str(path)
     return str(path)
 
@@ -66,7 +66,7 @@ def device(fn=None, **kwargs):
     ~0.4 us of reference counting per call over the scene's arrays). Without it LLVM
     keeps the larger helpers as calls, and a call that takes ``SceneData`` passes ~40
     array structs by value. Measured on the Cornell box's ``path`` kernel at depth 8,
-    with the scene borrowed (:mod:`luxel.util.borrow`): 3.08 us per sample per thread
+    with the scene borrowed (:mod:`luxel.kernel.borrow`): 3.08 us per sample per thread
     as calls, 1.57 us inlined; the cold compile of the render kernel took no longer.
     """
     options = {

@@ -32,7 +32,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from luxel.scene.data import SceneData
+from luxel.kernel.scene_data import SceneData
 from luxel.scene.model import MaterialEntry, Scene
 from luxel.textures.bump import BUMP_HEIGHT, BUMP_METHODS
 

@@ -46,8 +46,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from luxel.errors import LuxelError
-from luxel.image import Image
 from luxel.integrators import INTEGRATORS
+from luxel.rendering.image import Image
 from luxel.scene.model import Scene
 from luxel.ui import UI, DrawList, InputState
 from luxel.ui.context import KEYS

@@ -1,7 +1,7 @@
 """Progressive rendering: passes of samples accumulated into running sums.
 
 A :class:`Job` is one fixed view (camera, integrator, max depth). Each pass launches
-luxel's own render kernel (:func:`luxel.renderer.render_pass`) for the next sample
+luxel's own render kernel (:func:`luxel.rendering.job.render_pass`) for the next sample
 indices of every pixel, continuing the same float64 sums that :func:`luxel.render`
 keeps, so after ``n`` samples the image is bitwise the one ``luxel.render`` makes with
 ``spp=n`` when ``n`` is the job's cap (samplers that stratify over ``spp`` place sample
@@ -44,10 +44,10 @@ from numpy.typing import NDArray
 from luxel.cameras import PerspectiveCamera
 from luxel.errors import LuxelError
 from luxel.integrators import INTEGRATORS
-from luxel.renderer import render_pass
+from luxel.kernel.scene_data import SceneData
+from luxel.rendering.job import render_pass
 from luxel.samplers import SAMPLERS
 from luxel.scene.compile import compile_scene
-from luxel.scene.data import SceneData
 from luxel.scene.model import Scene
 from luxel.viewer.bump import SCENE, apply_to_data
 

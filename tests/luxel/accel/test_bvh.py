@@ -16,7 +16,7 @@ from luxel.accel.bvh import (
     unpack_nodes,
 )
 from luxel.accel.traverse import STACK_SIZE
-from luxel.scene.data import empty_geometry
+from luxel.kernel.scene_data import empty_geometry
 
 F32 = np.float32
 

@@ -13,7 +13,7 @@ from luxel.accel.traverse import (
     trace_any,
     trace_closest,
 )
-from luxel.scene.data import Geometry, empty_geometry
+from luxel.kernel.scene_data import Geometry, empty_geometry
 from luxel.shapes.sphere import intersect_sphere
 
 F32 = np.float32

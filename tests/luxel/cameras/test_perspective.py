@@ -11,7 +11,7 @@ from scipy import stats
 
 from luxel.cameras import PerspectiveCamera, generate_ray
 from luxel.errors import LuxelError
-from luxel.scene.data import CAMERA_PARAMS
+from luxel.kernel.scene_data import CAMERA_PARAMS
 
 RNG_SEED = 20261214
 

@@ -7,7 +7,7 @@ import pytest
 
 import luxel
 from luxel.distributed.merge import PassMerger, PassResult, tile_rows
-from luxel.renderer import RenderJob
+from luxel.rendering.job import RenderJob
 from luxel.samplers import SAMPLERS
 from luxel.scene.compile import compile_scene
 

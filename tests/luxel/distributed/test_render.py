@@ -14,7 +14,7 @@ import pytest
 
 import luxel
 from luxel.errors import LuxelError
-from luxel.film.checkpoint import load_checkpoint
+from luxel.rendering.checkpoint import load_checkpoint
 
 distributed = pytest.importorskip("distributed", reason="needs luxel[distributed]")
 

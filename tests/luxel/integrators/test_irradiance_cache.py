@@ -305,7 +305,7 @@ def test_diagnostic_image_marks_records_and_radii():
     image = luxel.render(
         scene, integrator="irradiance_cache", spp=1, options=CORNELL_OPTIONS
     )
-    out = diagnostic_image(image.pixels, scene, options=CORNELL_OPTIONS)
+    out = diagnostic_image(image.pixels, compile_scene(scene), options=CORNELL_OPTIONS)
     assert out.shape == (24, 24, 3) and out.dtype == np.float32
     assert np.all((out >= 0.0) & (out <= 1.0))
     # Some pixels hold record dots (pure white), most are image + heat map.

@@ -12,6 +12,7 @@ import numba
 import numpy as np
 import pytest
 
+from luxel.kernel.scene_data import empty_geometry, empty_scene_data
 from luxel.lights import (
     area_Le,
     area_pdf,
@@ -22,7 +23,6 @@ from luxel.lights import (
     sample_li,
     select_light,
 )
-from luxel.scene.data import empty_geometry, empty_scene_data
 
 
 @numba.njit

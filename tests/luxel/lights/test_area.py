@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from luxel.errors import LuxelError
+from luxel.kernel.scene_data import empty_geometry
 from luxel.lights import AreaLight, compile_lights
-from luxel.scene.data import empty_geometry
 
 L_RGB = np.array([1.0, 2.0, 3.0])
 N = 20000

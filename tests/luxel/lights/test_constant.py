@@ -7,8 +7,8 @@ import pytest
 from scipy import stats
 
 from luxel.errors import LuxelError
+from luxel.kernel.scene_data import empty_geometry
 from luxel.lights import ConstantEnvironment, compile_lights
-from luxel.scene.data import empty_geometry
 
 
 def test_constant_sampling_and_pdf(lk):

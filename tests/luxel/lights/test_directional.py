@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from luxel.errors import LuxelError
+from luxel.kernel.scene_data import empty_geometry
 from luxel.lights import (
     LIGHT_DIRECTIONAL,
     LIGHTS,
@@ -16,7 +17,6 @@ from luxel.lights import (
     PointLight,
     SpotLight,
 )
-from luxel.scene.data import empty_geometry
 
 
 def _lum(c):

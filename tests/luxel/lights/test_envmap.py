@@ -7,9 +7,9 @@ import pytest
 from scipy import stats
 
 from luxel.errors import LuxelError
+from luxel.kernel.scene_data import empty_geometry
 from luxel.lights import ImageEnvironment, compile_lights
 from luxel.lights.envmap import direction_to_uv, uv_to_direction
-from luxel.scene.data import empty_geometry
 
 H, W = 8, 16
 N = 40000

@@ -7,6 +7,7 @@ import pytest
 from scipy import stats
 
 from luxel.errors import LuxelError
+from luxel.kernel.scene_data import empty_geometry, empty_scene_data
 from luxel.lights import (
     LIGHT_AREA,
     LIGHT_CONSTANT,
@@ -23,7 +24,6 @@ from luxel.lights import (
     SpotLight,
     compile_lights,
 )
-from luxel.scene.data import empty_geometry, empty_scene_data
 
 QUAD = np.array([[-1.0, -1.0, 2.0], [-1.0, 1.0, 2.0], [1.0, 1.0, 2.0], [1.0, -1.0, 2.0]])
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from luxel.errors import LuxelError
+from luxel.kernel.scene_data import empty_geometry
 from luxel.lights import PointLight
-from luxel.scene.data import empty_geometry
 
 
 def test_point_inverse_square(lk):

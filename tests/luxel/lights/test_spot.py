@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from luxel.errors import LuxelError
+from luxel.kernel.scene_data import empty_geometry
 from luxel.lights import LIGHT_SPOT, LIGHTS, SpotLight, sample_li
-from luxel.scene.data import empty_geometry
 
 
 @numba.njit

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from luxel.errors import LuxelError
+from luxel.kernel.scene_data import MAT_PARAMS
 from luxel.materials import (
     MAT_BLINN_PHONG,
     MAT_CONDUCTOR,
@@ -33,7 +34,6 @@ from luxel.materials.conductor import conductor_eval, conductor_pdf, conductor_s
 from luxel.materials.dielectric import dielectric_eval, dielectric_pdf, dielectric_sample
 from luxel.materials.diffuse import diffuse_eval, diffuse_pdf, diffuse_sample
 from luxel.materials.mirror import mirror_eval, mirror_pdf, mirror_sample
-from luxel.scene.data import MAT_PARAMS
 
 EXAMPLES = [
     (Diffuse(reflectance=(0.7, 0.5, 0.3)), (diffuse_eval, diffuse_pdf, diffuse_sample)),

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from luxel.ui.bench import draw_alpha, measure, polygon_shape
+from luxel.tools.ui_bench import draw_alpha, measure, polygon_shape
 from luxel.ui.drawlist import DrawList
 from luxel.ui.feather import (
     edge_normals,

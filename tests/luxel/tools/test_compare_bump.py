@@ -19,7 +19,7 @@ import json
 import numpy as np
 import pytest
 
-from luxel.textures.compare import (
+from luxel.tools.compare_bump import (
     bicubic,
     displaced_mesh,
     load_height,
@@ -86,7 +86,7 @@ def tiny(tmp_path_factory, assets):
     reason = unavailable_reason()
     if reason is not None:
         pytest.skip(f"no GL here: {reason}")
-    from luxel.textures.compare import compare
+    from luxel.tools.compare_bump import compare
 
     out = tmp_path_factory.mktemp("compare")
     report = compare(

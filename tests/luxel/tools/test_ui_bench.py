@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from luxel.ui import bench
+from luxel.tools import ui_bench as bench
 
 
 def run_bench(tmp_path, *extra):

@@ -237,7 +237,7 @@ def _render_size(ref_shape: tuple[int, ...], width: int) -> tuple[int, int]:
 
 
 def _mitsuba(path: Path, width: int, height: int, spp: int, max_depth: int | None):
-    from luxel.peers import import_mitsuba
+    from luxel.tools.peers import import_mitsuba
 
     mi = import_mitsuba()
     params = {"resx": width, "resy": height, "spp": spp}

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from PIL import Image as PILImage
 
-from luxel.image import Image
 from luxel.io import read_image
+from luxel.rendering.image import Image
 
 
 def _image():

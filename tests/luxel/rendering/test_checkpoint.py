@@ -14,8 +14,8 @@ import pytest
 
 import luxel
 from luxel.errors import LuxelError
-from luxel.film.checkpoint import load_checkpoint
 from luxel.io.images import read_image
+from luxel.rendering.checkpoint import load_checkpoint
 
 RES = (32, 32)
 

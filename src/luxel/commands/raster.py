@@ -12,7 +12,7 @@ import json
 import sys
 from pathlib import Path
 
-from luxel.argtypes import positive_int, resolution
+from luxel.commands.argtypes import positive_int, resolution
 from luxel.textures.bump import BUMP_METHODS
 
 __all__ = ["add_parser", "run"]

@@ -13,7 +13,7 @@ from luxel.errors import LuxelError, LuxelWarning
 from luxel.film.filters import BoxFilter, GaussianFilter, TentFilter
 from luxel.lights import ConstantEnvironment, ImageEnvironment, PointLight
 from luxel.materials import BlinnPhong, Conductor, Dielectric, Diffuse, Mirror
-from luxel.scene.mitsuba import load_mitsuba
+from luxel.scene.formats.mitsuba import load_mitsuba
 from luxel.util import transform as tf
 
 SHAPE = '<shape type="rectangle"><bsdf type="diffuse"/></shape>'

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from luxel.argtypes import finite_float
+from luxel.commands.argtypes import finite_float
 from luxel.errors import LuxelError
 from luxel.io.images import read_image, write_image
 from luxel.textures.bump import bake_derivative_map, bake_normal_map

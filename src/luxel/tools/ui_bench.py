@@ -627,4 +627,4 @@ def main(argv: list[str] | None = None, *, prog: str = "luxel ui-bench") -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main(prog="python -m luxel.ui.bench"))
+    raise SystemExit(main(prog="python -m luxel.tools.ui_bench"))

@@ -9,7 +9,7 @@ import numba
 import numpy as np
 import pytest
 
-from luxel.util.borrow import BorrowedArray, borrow, borrowed_type
+from luxel.kernel.borrow import BorrowedArray, borrow, borrowed_type
 
 pytestmark = pytest.mark.skipif(
     numba.config.DISABLE_JIT, reason="borrowing is a compiled-code optimisation"

@@ -15,14 +15,14 @@ from luxel.errors import LuxelError, LuxelWarning
 from luxel.lights import ConstantEnvironment, ImageEnvironment, PointLight
 from luxel.materials import BlinnPhong, Conductor, Dielectric, Diffuse
 from luxel.scene.compile import compile_scene
-from luxel.scene.pbrt import (
+from luxel.scene.formats.pbrt import (
     equal_area_sphere_to_square,
     equal_area_square_to_sphere,
     load_pbrt,
     octahedral_to_equirect,
     parse_pbrt,
 )
-from luxel.scene.pbrt_tokens import tokenize
+from luxel.scene.formats.pbrt_tokens import tokenize
 
 HEADER = 'Scale -1 1 1 Camera "perspective" "float fov" [ 45 ]\nWorldBegin\n'
 QUAD = (

@@ -1,7 +1,7 @@
 """Checkpoints of a render in progress: the film's sums, so that a killed render resumes.
 
 A render accumulates, per pixel and in sample-index order, float64 sums of weighted
-radiance and of weights (:mod:`luxel.renderer`). A checkpoint stores those sums, the
+radiance and of weights (:mod:`luxel.rendering.job`). A checkpoint stores those sums, the
 count of invalid samples, the number of samples per pixel done, and a *fingerprint* of
 everything that decides the image: a SHA-256 of every array of the compiled scene and
 the settings (integrator and its option row, sampler, seed, spp, window, filter, and
@@ -37,6 +37,7 @@ __all__ = [
     "save_checkpoint",
     "load_checkpoint",
     "check_fingerprint",
+    "update_digest",
 ]
 
 #: Bumped when the layout changes; older files are refused.
@@ -55,14 +56,16 @@ class Checkpoint:
     argv: list[str] | None
 
 
-def _digest(value: Any, h: Any) -> None:
+def update_digest(value: Any, h: Any) -> None:
+    """Feed ``value`` (an array, a tuple of them, or a plain value) into hash ``h``:
+    arrays by dtype, shape and bytes, anything else by its ``repr``."""
     if isinstance(value, np.ndarray):
         a = np.ascontiguousarray(value)
         h.update(f"{a.dtype.str}{a.shape}".encode())
         h.update(a.tobytes())
     elif isinstance(value, tuple):
         for v in value:
-            _digest(v, h)
+            update_digest(v, h)
     else:
         h.update(repr(value).encode())
 
@@ -75,7 +78,7 @@ def fingerprint(data: Any, **settings: Any) -> dict[str, Any]:
     h = hashlib.sha256()
     for name in data._fields:
         h.update(name.encode())
-        _digest(getattr(data, name), h)
+        update_digest(getattr(data, name), h)
     out: dict[str, Any] = {"scene": h.hexdigest()}
     for key, value in sorted(settings.items()):
         if isinstance(value, np.ndarray):

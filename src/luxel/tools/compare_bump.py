@@ -775,7 +775,7 @@ def _names(table: dict[str, Any]) -> Any:
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """The ``compare-bump`` subcommand's parser."""
-    from luxel.argtypes import positive_int, resolution
+    from luxel.commands.argtypes import positive_int, resolution
 
     c = sub.add_parser(
         "compare-bump",

@@ -1,7 +1,8 @@
 """pbrt-v4 scene import: ``luxel render scene.pbrt``.
 
 :func:`load_pbrt` reads a pbrt-v4 scene file (https://pbrt.org/fileformat-v4) into a
-:class:`~luxel.scene.model.Scene`. The tokenizer is :mod:`luxel.scene.pbrt_tokens`.
+:class:`~luxel.scene.model.Scene`. The tokenizer is
+:mod:`luxel.scene.formats.pbrt_tokens`.
 
 Sections: parameters (typed lists) - graphics state - directives - shapes - materials
 and textures - lights - camera, film and settings - octahedral environment maps.
@@ -55,8 +56,8 @@ from luxel.io.meshes import load_mesh
 from luxel.lights import ConstantEnvironment, ImageEnvironment, PointLight
 from luxel.materials import BlinnPhong, Conductor, Dielectric, Diffuse
 from luxel.materials.conductor import METALS
+from luxel.scene.formats.pbrt_tokens import Token, tokenize
 from luxel.scene.model import MaterialEntry, RenderSettings, Scene, Shape
-from luxel.scene.pbrt_tokens import Token, tokenize
 from luxel.shapes.mesh import TriangleMesh, disk
 from luxel.textures import ImageTexture
 from luxel.util import transform as tf

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from luxel.cli import main
-from luxel.validate import SCENES, rel_mse, validate
+from luxel.tools.validate import SCENES, rel_mse, validate
 
 
 def test_rel_mse_closed_form():
@@ -98,7 +98,7 @@ def test_veach_ajar_reference_lies_between_the_bounds(assets):
 
 
 def test_scene_selection(assets, capsys):
-    from luxel.validate import select_scenes
+    from luxel.tools.validate import select_scenes
 
     assert select_scenes(None) == SCENES
     assert [s.name for s in select_scenes(["veach-mis"])] == [
