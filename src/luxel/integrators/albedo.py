@@ -11,7 +11,9 @@ from __future__ import annotations
 import numpy as np
 
 from luxel.accel.traverse import intersect_closest
-from luxel.integrators.common import base_color, no_options
+from luxel.integrators.common import no_options
+from luxel.integrators.surface import surface_step
+from luxel.materials import bsdf_base
 from luxel.shapes.interaction import surface_interaction
 from luxel.util.jit import device
 
@@ -30,4 +32,5 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
     p, ng, ns, u, v, dpdu, dpdv, shape = surface_interaction(
         scene, scene.shape_flags, o, d, t, prim, b1, b2
     )
-    return base_color(scene, scene.shape_material[shape], u, v)
+    shading = surface_step(scene, shape, d, ns, dpdu, dpdv, u, v, prim, b1, b2)
+    return bsdf_base(shading.bsdf)

@@ -13,22 +13,15 @@ from __future__ import annotations
 import numpy as np
 
 from luxel.accel.traverse import intersect_closest
-from luxel.integrators.common import (
-    base_color,
-    bounce_dim,
-    bumped_normal_at_camera_hit,
-    is_black,
-    no_options,
-    shading_frame,
-    spawn_origin,
-)
+from luxel.integrators.common import bounce_dim, is_black, no_options, spawn_origin
 from luxel.integrators.nee import emitter_mis_weight, env_mis_weight, sample_direct
+from luxel.integrators.surface import camera_surface_step
 from luxel.lights import area_Le, env_Le
 from luxel.materials import bsdf_is_delta, bsdf_sample
 from luxel.samplers import sample_1d, sample_2d
 from luxel.shapes.interaction import surface_interaction
 from luxel.util.jit import device
-from luxel.util.vecmath import neg, to_local, to_world
+from luxel.util.vecmath import neg, to_world
 
 TAG = 4
 OPTIONS: dict[str, tuple[type, object, str]] = {}
@@ -49,17 +42,12 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
     light = scene.shape_light[shape]
     if light >= 0:
         L = area_Le(scene, light, ng, neg(d))
-    mat = scene.shape_material[shape]
-    tag = scene.mat_tag[mat]
-    params = scene.mat_params[mat]
-    base = base_color(scene, mat, u, v)
-    ns = bumped_normal_at_camera_hit(scene, mat, p, ns, dpdu, dpdv, u, v, prim, b1, b2,
-                                     d, rx_o, rx_d, ry_o, ry_d, pixel)  # fmt: skip
-    s, tt = shading_frame(ns, dpdu)
-    wo = to_local(neg(d), s, tt, ns)
+    bsdf, ns, s, tt, wo = camera_surface_step(scene, shape, p, d, ns, dpdu, dpdv, u, v,
+                                              prim, b1, b2, rx_o, rx_d, ry_o, ry_d,
+                                              pixel)  # fmt: skip
     dim = bounce_dim(0)
     # ---- Light sampling ------------------------------------------------------------
-    if not bsdf_is_delta(tag, params):
+    if not bsdf_is_delta(bsdf):
         Ld = sample_direct(
             scene,
             p,
@@ -68,9 +56,7 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
             s,
             tt,
             ns,
-            tag,
-            params,
-            base,
+            bsdf,
             skind,
             seed,
             pixel,
@@ -82,7 +68,7 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
     # ---- BSDF sampling -------------------------------------------------------------
     uc = sample_1d(skind, seed, pixel, index, dim + 3, spp)
     u1, u2 = sample_2d(skind, seed, pixel, index, dim + 4, spp)
-    wi_local, f, pdf, is_delta = bsdf_sample(tag, params, base, wo, uc, u1, u2)
+    wi_local, f, pdf, is_delta = bsdf_sample(bsdf, wo, uc, u1, u2)
     if pdf == 0.0 or is_black(f):
         return L
     wi = to_world(wi_local, s, tt, ns)

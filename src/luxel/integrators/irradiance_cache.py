@@ -117,11 +117,9 @@ from luxel.cameras.differentials import hit_differentials
 from luxel.cameras.perspective import camera_resolution, generate_ray
 from luxel.errors import LuxelError
 from luxel.integrators.common import (
-    base_color,
     bounce_dim,
     is_black,
     max_depth_option,
-    shading_frame,
     sides_disagree,
     spawn_origin,
 )
@@ -142,10 +140,11 @@ from luxel.integrators.nee import (
 )
 from luxel.integrators.path import trace
 from luxel.integrators.prepare import PrepareContext
+from luxel.integrators.surface import surface_step
 from luxel.kernel.borrow import borrow
 from luxel.kernel.scene_data import SceneData
 from luxel.lights import area_Le, env_Le
-from luxel.materials import MAT_DIFFUSE, bsdf_is_delta, bsdf_sample
+from luxel.materials import bsdf_base, bsdf_is_delta, bsdf_is_lambertian, bsdf_sample
 from luxel.samplers import sample_1d, sample_2d
 from luxel.shapes.interaction import surface_interaction
 from luxel.util.atomic import atomic_path
@@ -157,7 +156,6 @@ from luxel.util.vecmath import (
     length,
     max_component,
     neg,
-    to_local,
     to_world,
 )
 
@@ -322,23 +320,21 @@ def _gather_ray(scene, cache, o_p, o_ng, w, emitted, lookups, a, mode, gradients
     light = scene.shape_light[shape]
     if emitted and light >= 0:
         L = area_Le(scene, light, ng, wo)
-    mat = scene.shape_material[shape]
-    tag = scene.mat_tag[mat]
-    params = scene.mat_params[mat]
-    base = base_color(scene, mat, u, v)
-    s, tt = shading_frame(ns, dpdu)
-    wo_local = to_local(wo, s, tt, ns)
-    miss = 2 if lookups and tag != MAT_DIFFUSE else 0
+    bsdf, ns, s, tt, wo_local = surface_step(scene, shape, w, ns, dpdu, dpdv, u, v, prim,
+                                             b1, b2)  # fmt: skip
+    lambertian = bsdf_is_lambertian(bsdf)
+    miss = 2 if lookups and not lambertian else 0
     n_face = face_forward(ns, wo)
-    if not bsdf_is_delta(tag, params):
+    if not bsdf_is_delta(bsdf):
         # Light sampling alone (no MIS): the gather never counts the emission its
         # BSDF would find, the final render's light sampling does.
-        Ld = light_sample(scene, p, ng, wo_local, s, tt, ns, tag, params, base, uc,
-                          ul[0], ul[1], False)  # fmt: skip
+        Ld = light_sample(scene, p, ng, wo_local, s, tt, ns, bsdf, uc, ul[0], ul[1],
+                          False)  # fmt: skip
         L = (L[0] + Ld[0], L[1] + Ld[1], L[2] + Ld[2])
-        if lookups and tag == MAT_DIFFUSE:
+        if lookups and lambertian:
             E, wsum, used = interpolate(cache, p, n_face, a, mode, gradients)
             if wsum > 0.0:
+                base = bsdf_base(bsdf)
                 k = 1.0 / math.pi
                 L = (L[0] + base[0] * k * E[0], L[1] + base[1] * k * E[1],
                      L[2] + base[2] * k * E[2])  # fmt: skip
@@ -593,17 +589,12 @@ def probe_pixels(scene_in, cache_in, xs, ys, a, mode, gradients, seed, max_depth
             p, ng, ns, u, v, dpdu, dpdv, shape = surface_interaction(
                 scene, scene.shape_flags, o, d, t, prim, b1, b2
             )
-            mat = scene.shape_material[shape]
-            tag = scene.mat_tag[mat]
-            params = scene.mat_params[mat]
-            if bsdf_is_delta(tag, params):
-                base = base_color(scene, mat, u, v)
-                s, tt = shading_frame(ns, dpdu)
-                wo = to_local(neg(d), s, tt, ns)
+            bsdf, ns, s, tt, wo = surface_step(scene, shape, d, ns, dpdu, dpdv, u, v,
+                                               prim, b1, b2)  # fmt: skip
+            if bsdf_is_delta(bsdf):
                 pixel = ys[q] * 65536 + xs[q]
                 uc = sample_1d(_GATHER_SAMPLER, seed, pixel, 0, 2 * depth, 1)
-                wi_local, f, pdf, is_delta = bsdf_sample(tag, params, base, wo, uc, 0.5,
-                                                         0.5)  # fmt: skip
+                wi_local, f, pdf, is_delta = bsdf_sample(bsdf, wo, uc, 0.5, 0.5)
                 if pdf == 0.0:
                     break
                 wi = to_world(wi_local, s, tt, ns)
@@ -611,7 +602,7 @@ def probe_pixels(scene_in, cache_in, xs, ys, a, mode, gradients, seed, max_depth
                 d = wi
                 primary = False
                 continue
-            if tag != MAT_DIFFUSE:
+            if not bsdf_is_lambertian(bsdf):
                 break
             n = face_forward(ns, neg(d))
             E, wsum, used = interpolate(cache, p, n, a, mode, gradients)
@@ -721,25 +712,22 @@ def li(scene, opts, aux, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index
                      L[2] + beta[2] * Le[2] * w)  # fmt: skip
         if cached or depth >= max_depth:
             break
-        mat = scene.shape_material[shape]
-        tag = scene.mat_tag[mat]
-        params = scene.mat_params[mat]
-        base = base_color(scene, mat, u, v)
-        s, tt = shading_frame(ns, dpdu)
-        wo = to_local(neg(d), s, tt, ns)
+        bsdf, ns, s, tt, wo = surface_step(scene, shape, d, ns, dpdu, dpdv, u, v, prim,
+                                           b1, b2)  # fmt: skip
         dim = bounce_dim(depth - 1)
         # ---- Light sampling ---------------------------------------------------------
-        if depth + 1 >= min_depth and not bsdf_is_delta(tag, params):
-            Ld = sample_direct(scene, p, ng, wo, s, tt, ns, tag, params, base, skind,
-                               seed, pixel, index, spp, dim)  # fmt: skip
+        if depth + 1 >= min_depth and not bsdf_is_delta(bsdf):
+            Ld = sample_direct(scene, p, ng, wo, s, tt, ns, bsdf, skind, seed, pixel,
+                               index, spp, dim)  # fmt: skip
             L = (L[0] + beta[0] * Ld[0], L[1] + beta[1] * Ld[1], L[2] + beta[2] * Ld[2])
         # ---- Indirect diffuse light from the cache ----------------------------------
         # Cached light reached the vertex over >= 2 more segments; where min_depth asks
         # for longer paths only, the path goes on and looks the cache up farther on.
-        if tag == MAT_DIFFUSE and depth + 2 >= min_depth:
+        if depth + 2 >= min_depth and bsdf_is_lambertian(bsdf):
             n = face_forward(ns, neg(d))
             E, wsum, used = interpolate(aux, p, n, a, mode, gradients)
             if wsum > 0.0:
+                base = bsdf_base(bsdf)
                 k = 1.0 / math.pi
                 L = (L[0] + beta[0] * base[0] * k * E[0],
                      L[1] + beta[1] * base[1] * k * E[1],
@@ -749,7 +737,7 @@ def li(scene, opts, aux, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index
         # ---- BSDF sampling ----------------------------------------------------------
         uc = sample_1d(skind, seed, pixel, index, dim + 3, spp)
         u1, u2 = sample_2d(skind, seed, pixel, index, dim + 4, spp)
-        wi_local, f, pdf, is_delta = bsdf_sample(tag, params, base, wo, uc, u1, u2)
+        wi_local, f, pdf, is_delta = bsdf_sample(bsdf, wo, uc, u1, u2)
         if pdf == 0.0 or is_black(f):
             break
         wi = to_world(wi_local, s, tt, ns)

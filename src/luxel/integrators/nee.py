@@ -40,9 +40,7 @@ def sample_direct(
     s,
     t,
     n,
-    tag,
-    params,
-    base,
+    bsdf,
     skind,
     seed,
     pixel,
@@ -52,17 +50,18 @@ def sample_direct(
 ):
     """MIS-weighted light-sampling estimate of reflected direct light at ``p``.
 
-    ``(s, t, n)`` is the shading frame; ``dim`` the first of the three sample dimensions
-    this estimate consumes (1 for the light choice, 2 for the point on it).
+    ``(s, t, n)`` is the shading frame, ``bsdf`` the material there (the surface
+    step's, :mod:`luxel.integrators.surface`); ``dim`` the first of the three sample
+    dimensions this estimate consumes (1 for the light choice, 2 for the point on it).
     """
     uc = sample_1d(skind, seed, pixel, index, dim, spp)
     u1, u2 = sample_2d(skind, seed, pixel, index, dim + 1, spp)
-    return light_sample(scene, p, ng, wo_local, s, t, n, tag, params, base, uc, u1, u2,
+    return light_sample(scene, p, ng, wo_local, s, t, n, bsdf, uc, u1, u2,
                         True)  # fmt: skip
 
 
 @device
-def light_sample(scene, p, ng, wo_local, s, t, n, tag, params, base, uc, u1, u2, mis):
+def light_sample(scene, p, ng, wo_local, s, t, n, bsdf, uc, u1, u2, mis):
     """Light-sampling estimate of reflected direct light at ``p`` from the uniform
     numbers ``uc`` (light choice) and ``u1, u2`` (point on it).
 
@@ -77,7 +76,7 @@ def light_sample(scene, p, ng, wo_local, s, t, n, tag, params, base, uc, u1, u2,
     if pdf == 0.0 or is_black(Li):
         return (0.0, 0.0, 0.0)
     wi_local = to_local(wi, s, t, n)
-    f = bsdf_eval(tag, params, base, wo_local, wi_local)
+    f = bsdf_eval(bsdf, wo_local, wi_local)
     if is_black(f):
         return (0.0, 0.0, 0.0)
     if sides_disagree(wi, to_world(wo_local, s, t, n), ng, wi_local, wo_local):
@@ -89,7 +88,7 @@ def light_sample(scene, p, ng, wo_local, s, t, n, tag, params, base, uc, u1, u2,
     if is_delta or not mis:
         w = 1.0
     else:
-        w = power_heuristic(light_pdf, bsdf_pdf(tag, params, base, wo_local, wi_local))
+        w = power_heuristic(light_pdf, bsdf_pdf(bsdf, wo_local, wi_local))
     k = cos_i * w / light_pdf
     return (f[0] * Li[0] * k, f[1] * Li[1] * k, f[2] * Li[2] * k)
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from luxel.accel.traverse import intersect_closest
-from luxel.integrators.common import bumped_normal_at_camera_hit
+from luxel.integrators.surface import camera_surface_step
 from luxel.shapes.interaction import surface_interaction
 from luxel.util.jit import device
 
@@ -36,9 +36,8 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
     p, ng, ns, u, v, dpdu, dpdv, shape = surface_interaction(
         scene, scene.shape_flags, o, d, t, prim, b1, b2
     )
-    mat = scene.shape_material[shape]
-    ns = bumped_normal_at_camera_hit(scene, mat, p, ns, dpdu, dpdv, u, v, prim, b1, b2,
-                                     d, rx_o, rx_d, ry_o, ry_d, pixel)  # fmt: skip
+    ns = camera_surface_step(scene, shape, p, d, ns, dpdu, dpdv, u, v, prim, b1, b2,
+                             rx_o, rx_d, ry_o, ry_d, pixel).ns  # fmt: skip
     if opts[0] != 0.0:
         return ns
     return (0.5 * (ns[0] + 1.0), 0.5 * (ns[1] + 1.0), 0.5 * (ns[2] + 1.0))

@@ -30,22 +30,20 @@ import numpy as np
 
 from luxel.accel.traverse import intersect_closest
 from luxel.integrators.common import (
-    base_color,
     bounce_dim,
-    bumped_normal,
     is_black,
     max_depth_option,
-    shading_frame,
     sides_disagree,
     spawn_origin,
 )
 from luxel.integrators.nee import emitter_mis_weight, env_mis_weight, sample_direct
+from luxel.integrators.surface import surface_step
 from luxel.lights import area_Le, env_Le
 from luxel.materials import bsdf_is_delta, bsdf_sample
 from luxel.samplers import sample_1d, sample_2d
 from luxel.shapes.interaction import surface_interaction
 from luxel.util.jit import device
-from luxel.util.vecmath import max_component, neg, to_local, to_world
+from luxel.util.vecmath import max_component, neg, to_world
 
 TAG = 5
 OPTIONS: dict[str, tuple[type, object, str]] = {
@@ -132,19 +130,14 @@ def trace(scene, max_depth, rr_depth, min_depth, o, d, skind, seed, pixel, index
                 )
         if depth >= max_depth:
             break
-        mat = scene.shape_material[shape]
-        tag = scene.mat_tag[mat]
-        params = scene.mat_params[mat]
-        base = base_color(scene, mat, u, v)
         # Bumps by the surface method at every vertex; the screen-space methods (for
         # comparing them, `direct` and `normal`) stay out of this kernel, whose cold
         # compile they made ~10 s longer.
-        ns = bumped_normal(scene, mat, ns, dpdu, dpdv, u, v, prim, b1, b2)
-        s, tt = shading_frame(ns, dpdu)
-        wo = to_local(neg(d), s, tt, ns)
+        bsdf, ns, s, tt, wo = surface_step(scene, shape, d, ns, dpdu, dpdv, u, v, prim,
+                                           b1, b2)  # fmt: skip
         dim = bounce_dim(depth - 1)
         # ---- Light sampling ---------------------------------------------------------
-        if depth + 1 >= min_depth and not bsdf_is_delta(tag, params):
+        if depth + 1 >= min_depth and not bsdf_is_delta(bsdf):
             Ld = sample_direct(
                 scene,
                 p,
@@ -153,9 +146,7 @@ def trace(scene, max_depth, rr_depth, min_depth, o, d, skind, seed, pixel, index
                 s,
                 tt,
                 ns,
-                tag,
-                params,
-                base,
+                bsdf,
                 skind,
                 seed,
                 pixel,
@@ -167,7 +158,7 @@ def trace(scene, max_depth, rr_depth, min_depth, o, d, skind, seed, pixel, index
         # ---- BSDF sampling ----------------------------------------------------------
         uc = sample_1d(skind, seed, pixel, index, dim + 3, spp)
         u1, u2 = sample_2d(skind, seed, pixel, index, dim + 4, spp)
-        wi_local, f, pdf, is_delta = bsdf_sample(tag, params, base, wo, uc, u1, u2)
+        wi_local, f, pdf, is_delta = bsdf_sample(bsdf, wo, uc, u1, u2)
         if pdf == 0.0 or is_black(f):
             break
         wi = to_world(wi_local, s, tt, ns)

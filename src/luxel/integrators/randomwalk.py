@@ -21,21 +21,19 @@ import numpy as np
 
 from luxel.accel.traverse import intersect_closest
 from luxel.integrators.common import (
-    base_color,
     bounce_dim,
-    bumped_normal,
     is_black,
     max_depth_option,
-    shading_frame,
     spawn_origin,
 )
+from luxel.integrators.surface import surface_step
 from luxel.lights import area_Le, env_Le
 from luxel.materials import bsdf_eval, bsdf_is_delta, bsdf_sample
 from luxel.samplers import sample_1d, sample_2d
 from luxel.shapes.interaction import surface_interaction
 from luxel.util.jit import device
 from luxel.util.sampling import sample_uniform_sphere
-from luxel.util.vecmath import neg, to_local, to_world
+from luxel.util.vecmath import neg, to_world
 
 TAG = 6
 OPTIONS: dict[str, tuple[type, object, str]] = {
@@ -77,24 +75,19 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
             L = (L[0] + beta[0] * Le[0], L[1] + beta[1] * Le[1], L[2] + beta[2] * Le[2])
         if depth >= max_depth:
             break
-        mat = scene.shape_material[shape]
-        tag = scene.mat_tag[mat]
-        params = scene.mat_params[mat]
-        base = base_color(scene, mat, u, v)
-        ns = bumped_normal(scene, mat, ns, dpdu, dpdv, u, v, prim, b1, b2)
-        s, tt = shading_frame(ns, dpdu)
-        wo = to_local(neg(d), s, tt, ns)
+        bsdf, ns, s, tt, wo = surface_step(scene, shape, d, ns, dpdu, dpdv, u, v, prim,
+                                           b1, b2)  # fmt: skip
         dim = bounce_dim(depth - 1)
         u1, u2 = sample_2d(skind, seed, pixel, index, dim + 4, spp)
-        if bsdf_is_delta(tag, params):
+        if bsdf_is_delta(bsdf):
             uc = sample_1d(skind, seed, pixel, index, dim + 3, spp)
-            wi_local, f, pdf, is_delta = bsdf_sample(tag, params, base, wo, uc, u1, u2)
+            wi_local, f, pdf, is_delta = bsdf_sample(bsdf, wo, uc, u1, u2)
             if pdf == 0.0:
                 break
             k = abs(wi_local[2]) / pdf
         else:
             wi_local = sample_uniform_sphere(u1, u2)
-            f = bsdf_eval(tag, params, base, wo, wi_local)
+            f = bsdf_eval(bsdf, wo, wi_local)
             k = abs(wi_local[2]) * FOUR_PI
         if is_black(f):
             break

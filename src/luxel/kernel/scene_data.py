@@ -16,9 +16,11 @@ Conventions
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
+
+from luxel.kernel.registry import current_plugins
 
 __all__ = [
     "Geometry",
@@ -117,8 +119,13 @@ class SceneData(NamedTuple):
         ``MAT_*`` tag of each material (see ``luxel.materials``).
     mat_params : (M, MAT_PARAMS) float64
         Parameters of each material, laid out as its module documents.
-    mat_tex : (M,) int32
-        Texture id that replaces the material's base colour (params 0..2), or -1.
+    mat_tex : (M + 1,) int32
+        Material ``m``'s textured parameters are rows ``mat_tex[m] .. mat_tex[m+1]-1``
+        of ``tex_bind``.
+    tex_bind : (K, 3) int32
+        Per textured parameter: the texture id, the parameter's first cell in the
+        material's row and its cells (1: the texel's mean; 3: its RGB). The surface
+        step writes the texel over the row's values (``luxel.integrators.surface``).
     tex_texels : (sum of W*H*3,) float32
         All textures' linear RGB texels, concatenated, row 0 = top of the image (v = 1).
     tex_info : (X, 8) float64
@@ -171,6 +178,9 @@ class SceneData(NamedTuple):
     scene_radius : float
         Radius of the bounding sphere of all geometry.
     scene_center : (3,) float64
+    plugins : PluginSet
+        The plugin registries the scene was compiled with; its Numba type selects the
+        kernels' dispatch (:mod:`luxel.kernel.registry`).
     """
 
     tri_p0: np.ndarray
@@ -192,6 +202,7 @@ class SceneData(NamedTuple):
     mat_tag: np.ndarray
     mat_params: np.ndarray
     mat_tex: np.ndarray
+    tex_bind: np.ndarray
     tex_texels: np.ndarray
     tex_info: np.ndarray
     mat_bump: np.ndarray
@@ -212,6 +223,7 @@ class SceneData(NamedTuple):
     camera: np.ndarray
     scene_radius: float
     scene_center: np.ndarray
+    plugins: Any
 
 
 def _empty_nodes() -> tuple[np.ndarray, np.ndarray]:
@@ -261,7 +273,8 @@ def empty_scene_data(*, geom: Geometry | None = None, **fields) -> SceneData:
         shape_flags=np.zeros(0, np.int32),
         mat_tag=np.zeros(1, np.int32),
         mat_params=np.zeros((1, MAT_PARAMS)),
-        mat_tex=np.full(1, -1, np.int32),
+        mat_tex=np.zeros(2, np.int32),
+        tex_bind=np.zeros((0, 3), np.int32),
         tex_texels=np.zeros(3, np.float32),
         tex_info=np.array([[0, 0, 0, 1, 1, 1, 0, 0]], np.float64),  # empty: black
         mat_bump=np.full(1, -1, np.int32),
@@ -282,5 +295,6 @@ def empty_scene_data(*, geom: Geometry | None = None, **fields) -> SceneData:
         camera=np.zeros(CAMERA_PARAMS),
         scene_radius=1.0,
         scene_center=np.zeros(3),
+        plugins=current_plugins(),
     )
     return base._replace(**fields)

@@ -30,11 +30,11 @@ Sampling (pbrt-v4 sections 6.2.4, 6.5.4, 12.2)
 
 Power (for light selection): ``pi * A * luminance(L)``, twice that when two-sided.
 
-Row layout
-    ``light_params``: ``[0:3]`` radiance times scale, ``[3]`` 1.0 if two-sided else 0.0,
-    ``[4]`` total area ``A``, ``[5]`` power. ``light_iparams``: (shape id, first entry
-    in ``area_tris``, triangle count, sphere id or -1). A sphere light has no triangles
-    (count 0).
+Row layout (``LAYOUT``)
+    ``light_params``: ``RADIANCE`` radiance times scale (3), ``TWOSIDED`` 1.0 if
+    two-sided else 0.0, ``AREA`` total area ``A``, ``POWER``. ``light_iparams``:
+    (shape id, first entry in ``area_tris``, triangle count, sphere id or -1). A sphere
+    light has no triangles (count 0).
 """
 
 from __future__ import annotations
@@ -45,7 +45,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from luxel.errors import LuxelError
+from luxel.kernel.registry import Layout, Param
 from luxel.kernel.scene_data import LIGHT_PARAMS, Geometry
+from luxel.lights.light import CompiledLight, LightContext, register_light
 from luxel.lights.validation import nonnegative, vec3
 from luxel.shapes.interaction import FLAG_FLIP_NORMALS, FLAG_HAS_NORMALS
 from luxel.util.color import luminance
@@ -68,12 +70,29 @@ from luxel.util.vecmath import (
 )
 
 __all__ = [
+    "LAYOUT",
+    "LIGHT_AREA",
     "AreaLight",
     "compile_area",
     "area_light_sample_li",
     "area_light_pdf",
     "area_light_Le",
 ]
+
+
+RADIANCE = 0
+TWOSIDED = 3
+AREA = 4
+POWER = 5
+LAYOUT = Layout(
+    LIGHT_PARAMS,
+    [
+        Param("radiance", RADIANCE, 3),
+        Param("twosided", TWOSIDED),
+        Param("area", AREA),
+        Param("power", POWER),
+    ],
+)
 
 
 @dataclass(frozen=True)
@@ -155,10 +174,10 @@ def compile_area(
     lum = float(luminance(L))
     power = float(math.pi * area * lum * sides)
     params = np.zeros(LIGHT_PARAMS)
-    params[0:3] = L
-    params[3] = 1.0 if light.twosided else 0.0
-    params[4] = area
-    params[5] = power
+    params[RADIANCE : RADIANCE + 3] = L
+    params[TWOSIDED] = 1.0 if light.twosided else 0.0
+    params[AREA] = area
+    params[POWER] = power
     iparams = np.array([light.shape, first, tris.size, sphere], np.int32)
     return params, iparams, power, tris, ends
 
@@ -169,7 +188,7 @@ def compile_area(
 @device
 def _emits_toward(params, n_light, w):
     """Whether a surface with geometric normal ``n_light`` emits toward ``w``."""
-    return params[3] != 0.0 or dot(n_light, w) > 0.0
+    return params[TWOSIDED] != 0.0 or dot(n_light, w) > 0.0
 
 
 @device
@@ -216,7 +235,7 @@ def _sample_triangles(scene, light, p, u1, u2):
             ng = (-ng[0], -ng[1], -ng[2])
     if flags & FLAG_FLIP_NORMALS:
         ng = (-ng[0], -ng[1], -ng[2])
-    return _to_solid_angle(params, p, q, ng, 1.0 / params[4])
+    return _to_solid_angle(params, p, q, ng, 1.0 / params[AREA])
 
 
 @device
@@ -233,7 +252,8 @@ def _to_solid_angle(params, p, q, ng, pdf_area):
         return wi, (0.0, 0.0, 0.0), 0.0, dist, False, ng
     pdf = pdf_area * dist2 / cos_l
     if _emits_toward(params, ng, (-wi[0], -wi[1], -wi[2])):
-        return wi, (params[0], params[1], params[2]), pdf, dist, False, ng
+        return (wi, (params[RADIANCE], params[RADIANCE + 1], params[RADIANCE + 2]), pdf,
+                dist, False, ng)  # fmt: skip
     return wi, (0.0, 0.0, 0.0), pdf, dist, False, ng
 
 
@@ -272,7 +292,7 @@ def _sample_sphere(scene, light, p, u1, u2):
         q = (c[0] + r * n[0], c[1] + r * n[1], c[2] + r * n[2])
         if flip:
             n = (-n[0], -n[1], -n[2])
-        return _to_solid_angle(params, p, q, n, 1.0 / params[4])
+        return _to_solid_angle(params, p, q, n, 1.0 / params[AREA])
     # Outside: uniform in the cone of directions that hit the sphere.
     dc = math.sqrt(dc2)
     sin2_max = r * r / dc2
@@ -293,7 +313,8 @@ def _sample_sphere(scene, light, p, u1, u2):
         n = (-n[0], -n[1], -n[2])
     pdf = uniform_cone_pdf(cos_max)
     if _emits_toward(params, n, (-wi[0], -wi[1], -wi[2])):
-        return wi, (params[0], params[1], params[2]), pdf, dist, False, n
+        return (wi, (params[RADIANCE], params[RADIANCE + 1], params[RADIANCE + 2]), pdf,
+                dist, False, n)  # fmt: skip
     return wi, (0.0, 0.0, 0.0), pdf, dist, False, n
 
 
@@ -337,7 +358,7 @@ def area_light_pdf(scene, light, p, wi, t, n_light):
     cos_l = abs(dot(n_light, wi))
     if cos_l == 0.0:
         return 0.0
-    return t * t / (cos_l * params[4])
+    return t * t / (cos_l * params[AREA])
 
 
 @device
@@ -345,5 +366,18 @@ def area_light_Le(scene, light, n_light, w):
     """Radiance emitted toward ``w`` (pointing away) where the normal is ``n_light``."""
     params = scene.light_params[light]
     if _emits_toward(params, n_light, w):
-        return (params[0], params[1], params[2])
+        return (params[RADIANCE], params[RADIANCE + 1], params[RADIANCE + 2])
     return (0.0, 0.0, 0.0)
+
+
+def _compile(light: AreaLight, ctx: LightContext) -> CompiledLight:
+    params, iparams, power, tris, ends = compile_area(light, ctx.geom,
+                                                      ctx.first_area_tri)  # fmt: skip
+    return CompiledLight(params, iparams, power, area_tris=tris, area_cdf=ends)
+
+
+LIGHT_AREA = register_light(
+    "area", AreaLight, layout=LAYOUT, role="area", compile=_compile, tag=0,
+    sample_li=area_light_sample_li, surface_Le=area_light_Le,
+    surface_pdf=area_light_pdf,
+)  # fmt: skip

@@ -17,8 +17,8 @@ Power (for light selection): ``pi * (4 pi r^2) * luminance(L)``, the flux that e
 scene's bounding sphere of radius ``r``, measured like an area light's ``pi A L``
 (pbrt-v4's ``UniformInfiniteLight::Phi``, ``4 pi * pi r^2 * L``).
 
-Row layout
-    ``light_params``: ``[0:3]`` radiance times scale, ``[3]`` power.
+Row layout (``LAYOUT``)
+    ``light_params``: ``RADIANCE`` radiance times scale (3), ``POWER``.
     ``light_iparams`` unused (-1).
 """
 
@@ -30,12 +30,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from luxel.errors import LuxelError
+from luxel.kernel.registry import Layout, Param
 from luxel.kernel.scene_data import LIGHT_PARAMS, NO_NORMAL
+from luxel.lights.light import CompiledLight, LightContext, register_light
 from luxel.util.color import luminance
 from luxel.util.jit import device
 from luxel.util.sampling import INV_4PI, sample_uniform_sphere
 
 __all__ = [
+    "LAYOUT",
+    "LIGHT_CONSTANT",
     "ConstantEnvironment",
     "compile_constant",
     "environment_power",
@@ -43,6 +47,11 @@ __all__ = [
     "constant_Le",
     "constant_pdf",
 ]
+
+
+RADIANCE = 0
+POWER = 3
+LAYOUT = Layout(LIGHT_PARAMS, [Param("radiance", RADIANCE, 3), Param("power", POWER)])
 
 
 def environment_power(mean_luminance: float, scene_radius: float) -> float:
@@ -96,8 +105,8 @@ def compile_constant(
     L = np.array(light.radiance) * light.scale
     power = environment_power(float(luminance(L)), scene_radius)
     params = np.zeros(LIGHT_PARAMS)
-    params[0:3] = L
-    params[3] = power
+    params[RADIANCE : RADIANCE + 3] = L
+    params[POWER] = power
     return params, np.full(4, -1, np.int32), power
 
 
@@ -105,19 +114,31 @@ def compile_constant(
 
 
 @device
-def constant_sample_li(scene, light, u1, u2):
+def constant_sample_li(scene, light, p, u1, u2):
     """A uniform direction on the sphere: (wi, L, 1 / 4 pi, inf, False, NO_NORMAL)."""
     row = scene.light_params[light]
     wi = sample_uniform_sphere(u1, u2)
-    return wi, (row[0], row[1], row[2]), INV_4PI, math.inf, False, NO_NORMAL
+    k = RADIANCE
+    return wi, (row[k], row[k + 1], row[k + 2]), INV_4PI, math.inf, False, NO_NORMAL
 
 
 @device
-def constant_Le(scene, light):
+def constant_Le(scene, light, d):
     row = scene.light_params[light]
-    return (row[0], row[1], row[2])
+    return (row[RADIANCE], row[RADIANCE + 1], row[RADIANCE + 2])
 
 
 @device
-def constant_pdf():
+def constant_pdf(scene, light, d):
     return INV_4PI
+
+
+def _compile(light: ConstantEnvironment, ctx: LightContext) -> CompiledLight:
+    return CompiledLight(*compile_constant(light, ctx.scene_radius))
+
+
+LIGHT_CONSTANT = register_light(
+    "constant", ConstantEnvironment, layout=LAYOUT, role="environment",
+    compile=_compile, tag=2, sample_li=constant_sample_li, Le=constant_Le,
+    pdf=constant_pdf,
+)  # fmt: skip

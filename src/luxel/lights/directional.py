@@ -25,9 +25,9 @@ Power (for light selection): ``pi r^2 luminance(E)`` for the scene's bounding sp
 radius ``r``, the flux through the sphere's cross-section (pbrt-v4
 ``DistantLight::Phi``).
 
-Row layout
-    ``light_params``: ``[0:3]`` ``wi`` (unit, toward the light), ``[3:6]`` irradiance
-    times scale, ``[6]`` power. ``light_iparams`` unused (-1).
+Row layout (``LAYOUT``)
+    ``light_params``: ``WI`` (unit, toward the light; 3), ``IRRADIANCE`` irradiance
+    times scale (3), ``POWER``. ``light_iparams`` unused (-1).
 """
 
 from __future__ import annotations
@@ -37,12 +37,28 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from luxel.kernel.registry import Layout, Param
 from luxel.kernel.scene_data import LIGHT_PARAMS, NO_NORMAL
+from luxel.lights.light import CompiledLight, LightContext, register_light
 from luxel.lights.validation import nonnegative, unit_vector, vec3
 from luxel.util.color import luminance
 from luxel.util.jit import device
 
-__all__ = ["DirectionalLight", "compile_directional", "directional_light_sample_li"]
+__all__ = [
+    "LAYOUT",
+    "LIGHT_DIRECTIONAL",
+    "DirectionalLight",
+    "compile_directional",
+    "directional_light_sample_li",
+]
+
+WI = 0
+IRRADIANCE = 3
+POWER = 6
+LAYOUT = Layout(
+    LIGHT_PARAMS,
+    [Param("wi", WI, 3), Param("irradiance", IRRADIANCE, 3), Param("power", POWER)],
+)
 
 
 @dataclass(frozen=True)
@@ -81,9 +97,9 @@ def compile_directional(
     lum = float(luminance(E))
     power = float(math.pi * scene_radius * scene_radius * lum)
     params = np.zeros(LIGHT_PARAMS)
-    params[0:3] = -np.array(light.direction)
-    params[3:6] = E
-    params[6] = power
+    params[WI : WI + 3] = -np.array(light.direction)
+    params[IRRADIANCE : IRRADIANCE + 3] = E
+    params[POWER] = power
     return params, np.full(4, -1, np.int32), power
 
 
@@ -91,14 +107,24 @@ def compile_directional(
 
 
 @device
-def directional_light_sample_li(scene, light):
+def directional_light_sample_li(scene, light, p, u1, u2):
     """``(wi, E, 1.0, inf, True, NO_NORMAL)``: the fixed direction and irradiance."""
     row = scene.light_params[light]
     return (
-        (row[0], row[1], row[2]),
-        (row[3], row[4], row[5]),
+        (row[WI], row[WI + 1], row[WI + 2]),
+        (row[IRRADIANCE], row[IRRADIANCE + 1], row[IRRADIANCE + 2]),
         1.0,
         math.inf,
         True,
         NO_NORMAL,
     )
+
+
+def _compile(light: DirectionalLight, ctx: LightContext) -> CompiledLight:
+    return CompiledLight(*compile_directional(light, ctx.scene_radius))
+
+
+LIGHT_DIRECTIONAL = register_light(
+    "directional", DirectionalLight, layout=LAYOUT, role="delta", compile=_compile,
+    tag=4, sample_li=directional_light_sample_li,
+)  # fmt: skip

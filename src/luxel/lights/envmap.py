@@ -30,9 +30,10 @@ by ``d omega = 2 pi^2 sin(theta) du dv``:
 Power (for light selection): ``pi * (4 pi r^2) * mean luminance``, the mean taken over
 the sphere of directions (solid-angle weighted), as for the constant environment.
 
-Row layout
-    ``light_params``: ``[0:9]`` ``to_world`` row-major, ``[9]`` scale, ``[10]`` power,
-    ``[11]`` mean luminance (unscaled image x scale). ``light_iparams`` unused (-1).
+Row layout (``LAYOUT``)
+    ``light_params``: ``TO_WORLD`` the rotation row-major (9 cells), ``SCALE``,
+    ``POWER``, ``MEAN_LUM`` mean luminance (unscaled image x scale). ``light_iparams``
+    unused (-1).
     ``SceneData.env_image`` holds the image as given (unscaled), ``env_marginal_cdf``,
     ``env_conditional_cdf`` and ``env_func_int`` its distribution.
 """
@@ -45,13 +46,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from luxel.errors import LuxelError
+from luxel.kernel.registry import Layout, Param
 from luxel.kernel.scene_data import LIGHT_PARAMS, NO_NORMAL
 from luxel.lights.constant import environment_power
+from luxel.lights.light import CompiledLight, LightContext, register_light
 from luxel.util.color import luminance
 from luxel.util.distribution import build_cdf_2d, continuous_2d_pdf, sample_continuous_2d
 from luxel.util.jit import device
 
 __all__ = [
+    "LAYOUT",
+    "LIGHT_ENVMAP",
     "ImageEnvironment",
     "compile_envmap",
     "direction_to_uv",
@@ -60,6 +65,20 @@ __all__ = [
     "envmap_Le",
     "envmap_pdf",
 ]
+
+TO_WORLD = 0
+SCALE = 9
+POWER = 10
+MEAN_LUM = 11
+LAYOUT = Layout(
+    LIGHT_PARAMS,
+    [
+        Param("to_world", TO_WORLD, 9),
+        Param("scale", SCALE),
+        Param("power", POWER),
+        Param("mean_lum", MEAN_LUM),
+    ],
+)
 
 _INV_2PI2 = 1.0 / (2.0 * math.pi * math.pi)
 
@@ -140,10 +159,10 @@ def compile_envmap(
     mean_lum = float((lum * row_solid_angle[:, None]).sum() / (4.0 * np.pi)) * light.scale
     power = environment_power(mean_lum, scene_radius)
     params = np.zeros(LIGHT_PARAMS)
-    params[0:9] = light.to_world.reshape(9)
-    params[9] = light.scale
-    params[10] = power
-    params[11] = mean_lum
+    params[TO_WORLD : TO_WORLD + 9] = light.to_world.reshape(9)
+    params[SCALE] = light.scale
+    params[POWER] = power
+    params[MEAN_LUM] = mean_lum
     fields = {
         "env_image": img,
         "env_marginal_cdf": marginal,
@@ -177,20 +196,22 @@ def uv_to_direction(u, v):
 
 @device
 def _to_world(row, d):
+    m = TO_WORLD
     return (
-        row[0] * d[0] + row[1] * d[1] + row[2] * d[2],
-        row[3] * d[0] + row[4] * d[1] + row[5] * d[2],
-        row[6] * d[0] + row[7] * d[1] + row[8] * d[2],
+        row[m] * d[0] + row[m + 1] * d[1] + row[m + 2] * d[2],
+        row[m + 3] * d[0] + row[m + 4] * d[1] + row[m + 5] * d[2],
+        row[m + 6] * d[0] + row[m + 7] * d[1] + row[m + 8] * d[2],
     )
 
 
 @device
 def _to_map(row, d):
     # The inverse of a rotation is its transpose.
+    m = TO_WORLD
     return (
-        row[0] * d[0] + row[3] * d[1] + row[6] * d[2],
-        row[1] * d[0] + row[4] * d[1] + row[7] * d[2],
-        row[2] * d[0] + row[5] * d[1] + row[8] * d[2],
+        row[m] * d[0] + row[m + 3] * d[1] + row[m + 6] * d[2],
+        row[m + 1] * d[0] + row[m + 4] * d[1] + row[m + 7] * d[2],
+        row[m + 2] * d[0] + row[m + 5] * d[1] + row[m + 8] * d[2],
     )
 
 
@@ -208,7 +229,7 @@ def _texel(image, s, u, v):
 
 
 @device
-def envmap_sample_li(scene, light, u1, u2):
+def envmap_sample_li(scene, light, p, u1, u2):
     """An importance-sampled direction: (wi, Le, pdf, inf, False, NO_NORMAL).
 
     The pdf is 0 for an unusable sample.
@@ -221,7 +242,7 @@ def envmap_sample_li(scene, light, u1, u2):
     sin_t = math.sin(math.pi * v)
     if pdf_uv == 0.0 or sin_t <= 0.0:
         return _to_world(row, d), (0.0, 0.0, 0.0), 0.0, math.inf, False, NO_NORMAL
-    Le = _texel(scene.env_image, row[9], u, v)
+    Le = _texel(scene.env_image, row[SCALE], u, v)
     pdf = pdf_uv * _INV_2PI2 / sin_t
     return _to_world(row, d), Le, pdf, math.inf, False, NO_NORMAL
 
@@ -231,7 +252,7 @@ def envmap_Le(scene, light, d):
     """Radiance arriving from world direction ``d`` (unit)."""
     row = scene.light_params[light]
     u, v = direction_to_uv(_to_map(row, d))
-    return _texel(scene.env_image, row[9], u, v)
+    return _texel(scene.env_image, row[SCALE], u, v)
 
 
 @device
@@ -245,3 +266,14 @@ def envmap_pdf(scene, light, d):
     u, v = direction_to_uv(dm)
     pdf_uv = continuous_2d_pdf(scene.env_marginal_cdf, scene.env_conditional_cdf, u, v)
     return pdf_uv * _INV_2PI2 / sin_t
+
+
+def _compile(light: ImageEnvironment, ctx: LightContext) -> CompiledLight:
+    params, iparams, power, fields = compile_envmap(light, ctx.scene_radius)
+    return CompiledLight(params, iparams, power, fields=fields)
+
+
+LIGHT_ENVMAP = register_light(
+    "envmap", ImageEnvironment, layout=LAYOUT, role="environment", compile=_compile,
+    tag=3, sample_li=envmap_sample_li, Le=envmap_Le, pdf=envmap_pdf,
+)  # fmt: skip

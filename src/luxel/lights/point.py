@@ -17,9 +17,9 @@ Example: ``PointLight(position=(0, 4, 0), intensity=(10, 10, 10))``.
 
 Power (for light selection): ``4 pi luminance(I)`` (pbrt-v4 12.1).
 
-Row layout
-    ``light_params``: ``[0:3]`` position, ``[3:6]`` intensity times scale, ``[6]``
-    power. ``light_iparams`` unused (-1).
+Row layout (``LAYOUT``)
+    ``light_params``: ``POSITION`` (3), ``INTENSITY`` intensity times scale (3),
+    ``POWER``. ``light_iparams`` unused (-1).
 """
 
 from __future__ import annotations
@@ -29,12 +29,29 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from luxel.kernel.registry import Layout, Param
 from luxel.kernel.scene_data import LIGHT_PARAMS, NO_NORMAL
+from luxel.lights.light import CompiledLight, LightContext, register_light
 from luxel.lights.validation import nonnegative, vec3
 from luxel.util.color import luminance
 from luxel.util.jit import device
 
-__all__ = ["PointLight", "compile_point", "point_light_sample_li"]
+__all__ = [
+    "LAYOUT",
+    "LIGHT_POINT",
+    "PointLight",
+    "compile_point",
+    "point_light_sample_li",
+]
+
+POSITION = 0
+INTENSITY = 3
+POWER = 6
+LAYOUT = Layout(
+    LIGHT_PARAMS,
+    [Param("position", POSITION, 3), Param("intensity", INTENSITY, 3),
+     Param("power", POWER)],
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -66,9 +83,9 @@ def compile_point(light: PointLight) -> tuple[np.ndarray, np.ndarray, float]:
     lum = float(luminance(intensity))
     power = float(4.0 * math.pi * lum)
     params = np.zeros(LIGHT_PARAMS)
-    params[0:3] = light.position
-    params[3:6] = intensity
-    params[6] = power
+    params[POSITION : POSITION + 3] = light.position
+    params[INTENSITY : INTENSITY + 3] = intensity
+    params[POWER] = power
     return params, np.full(4, -1, np.int32), power
 
 
@@ -76,14 +93,15 @@ def compile_point(light: PointLight) -> tuple[np.ndarray, np.ndarray, float]:
 
 
 @device
-def point_light_sample_li(scene, light, p):
+def point_light_sample_li(scene, light, p, u1, u2):
     """Direction, radiance ``I / dist^2``, pdf 1, distance, True (a delta light) and
     ``NO_NORMAL`` (a point has no surface).
 
     ``p`` at the light's position gives pdf 0 (no usable sample).
     """
     row = scene.light_params[light]
-    d = (row[0] - p[0], row[1] - p[1], row[2] - p[2])
+    k = POSITION
+    d = (row[k] - p[0], row[k + 1] - p[1], row[k + 2] - p[2])
     dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
     if dist2 == 0.0:
         return (0.0, 0.0, 1.0), (0.0, 0.0, 0.0), 0.0, 0.0, True, NO_NORMAL
@@ -91,4 +109,22 @@ def point_light_sample_li(scene, light, p):
     inv = 1.0 / dist
     wi = (d[0] * inv, d[1] * inv, d[2] * inv)
     inv2 = 1.0 / dist2
-    return wi, (row[3] * inv2, row[4] * inv2, row[5] * inv2), 1.0, dist, True, NO_NORMAL
+    i = INTENSITY
+    return (
+        wi,
+        (row[i] * inv2, row[i + 1] * inv2, row[i + 2] * inv2),
+        1.0,
+        dist,
+        True,
+        NO_NORMAL,
+    )
+
+
+def _compile(light: PointLight, ctx: LightContext) -> CompiledLight:
+    return CompiledLight(*compile_point(light))
+
+
+LIGHT_POINT = register_light(
+    "point", PointLight, layout=LAYOUT, role="delta", compile=_compile, tag=1,
+    sample_li=point_light_sample_li,
+)  # fmt: skip

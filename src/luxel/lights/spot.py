@@ -38,10 +38,10 @@ cos_end) / 2)`` (pbrt-v4 ``SpotLight::Phi``). This is the exact integral of ``I(
 over the sphere: ``d omega = d(cos theta) d phi``, and the smoothstep integrates to half
 its band because ``t^2 (3 - 2 t)`` is point-symmetric about ``t = 1/2``.
 
-Row layout
-    ``light_params``: ``[0:3]`` position, ``[3:6]`` intensity times scale, ``[6]``
-    power, ``[7:10]`` unit axis, ``[10]`` ``cos cone_angle``, ``[11]``
-    ``cos falloff_start``. ``light_iparams`` unused (-1).
+Row layout (``LAYOUT``)
+    ``light_params``: a point light's (``point.POSITION``, ``point.INTENSITY``,
+    ``point.POWER``), then ``AXIS`` the unit axis (3), ``COS_END`` ``cos cone_angle``,
+    ``COS_START`` ``cos falloff_start``. ``light_iparams`` unused (-1).
 """
 
 from __future__ import annotations
@@ -52,13 +52,38 @@ from dataclasses import dataclass
 import numpy as np
 
 from luxel.errors import LuxelError
+from luxel.kernel.registry import Layout, Param
 from luxel.kernel.scene_data import LIGHT_PARAMS
+from luxel.lights import point
+from luxel.lights.light import CompiledLight, LightContext, register_light
 from luxel.lights.point import point_light_sample_li
 from luxel.lights.validation import nonnegative, unit_vector, vec3
 from luxel.util.color import luminance
 from luxel.util.jit import device
 
-__all__ = ["SpotLight", "compile_spot", "spot_light_sample_li", "smoothstep"]
+__all__ = [
+    "LAYOUT",
+    "LIGHT_SPOT",
+    "SpotLight",
+    "compile_spot",
+    "spot_light_sample_li",
+    "smoothstep",
+]
+
+AXIS = 7
+COS_END = 10
+COS_START = 11
+LAYOUT = Layout(
+    LIGHT_PARAMS,
+    [
+        Param("position", point.POSITION, 3),
+        Param("intensity", point.INTENSITY, 3),
+        Param("power", point.POWER),
+        Param("axis", AXIS, 3),
+        Param("cos_end", COS_END),
+        Param("cos_start", COS_START),
+    ],
+)
 
 
 @dataclass(frozen=True)
@@ -115,12 +140,12 @@ def compile_spot(light: SpotLight) -> tuple[np.ndarray, np.ndarray, float]:
     cos_start = math.cos(math.radians(light.falloff_start))
     power = float(lum * 2.0 * math.pi * ((1.0 - cos_start) + (cos_start - cos_end) / 2.0))
     params = np.zeros(LIGHT_PARAMS)
-    params[0:3] = light.position
-    params[3:6] = intensity
-    params[6] = power
-    params[7:10] = light.direction
-    params[10] = cos_end
-    params[11] = cos_start
+    params[point.POSITION : point.POSITION + 3] = light.position
+    params[point.INTENSITY : point.INTENSITY + 3] = intensity
+    params[point.POWER] = power
+    params[AXIS : AXIS + 3] = light.direction
+    params[COS_END] = cos_end
+    params[COS_START] = cos_start
     return params, np.full(4, -1, np.int32), power
 
 
@@ -137,18 +162,28 @@ def smoothstep(a, b, x):
 
 
 @device
-def spot_light_sample_li(scene, light, p):
+def spot_light_sample_li(scene, light, p, u1, u2):
     """Direction, radiance ``I(theta) / dist^2``, pdf 1, distance, True, ``NO_NORMAL``.
 
     ``p`` at the light's position gives pdf 0 (no usable sample).
     """
     # The row starts like a point light's (position, intensity): sample it as one and
     # apply the cone's falloff.
-    wi, Li, pdf, dist, is_delta, n_light = point_light_sample_li(scene, light, p)
+    wi, Li, pdf, dist, is_delta, n_light = point_light_sample_li(scene, light, p, u1, u2)
     if pdf == 0.0:
         return wi, Li, pdf, dist, is_delta, n_light
     row = scene.light_params[light]
     # The light leaves along -wi; theta is measured from the cone's axis.
-    cos_theta = -(wi[0] * row[7] + wi[1] * row[8] + wi[2] * row[9])
-    k = smoothstep(row[10], row[11], cos_theta)
+    cos_theta = -(wi[0] * row[AXIS] + wi[1] * row[AXIS + 1] + wi[2] * row[AXIS + 2])
+    k = smoothstep(row[COS_END], row[COS_START], cos_theta)
     return wi, (Li[0] * k, Li[1] * k, Li[2] * k), pdf, dist, is_delta, n_light
+
+
+def _compile(light: SpotLight, ctx: LightContext) -> CompiledLight:
+    return CompiledLight(*compile_spot(light))
+
+
+LIGHT_SPOT = register_light(
+    "spot", SpotLight, layout=LAYOUT, role="delta", compile=_compile, tag=5,
+    sample_li=spot_light_sample_li,
+)  # fmt: skip

@@ -54,9 +54,11 @@ Energy conservation
     the bound A(0); the tests check the measured albedo against it. Choose
     ``normalization = "exact"`` for a lobe that never gains energy.
 
-Row layout (``mat_params[m]``)
-    ``[0:3]`` kd (replaced by the texture when there is one), ``[3:6]`` ks, ``[6]`` n,
-    ``[7]`` factor on the (n + 8) / (8 pi) normalisation (1, or 1 / A(0) for "exact").
+Row layout (``mat_params[m]``, ``LAYOUT``)
+    ``DIFFUSE`` kd (3 cells, texturable, the base colour), ``SPECULAR`` ks (3 cells),
+    ``EXPONENT`` n, ``NORM_FACTOR`` the factor on the (n + 8) / (8 pi) normalisation
+    (1, or 1 / A(0) for "exact"). A textured kd is clamped to ``1 - ks`` per channel
+    (see above).
 
 Sampling
     A mixture of the cosine hemisphere and the Blinn half-vector density
@@ -78,7 +80,9 @@ from typing import ClassVar
 import numpy as np
 
 from luxel.errors import LuxelError
+from luxel.kernel.registry import Layout, Param
 from luxel.kernel.scene_data import MAT_PARAMS
+from luxel.materials.bsdf import register_material
 from luxel.materials.validation import real, rgb
 from luxel.util.jit import device
 from luxel.util.sampling import INV_PI, sample_cosine_hemisphere
@@ -93,7 +97,19 @@ __all__ = [
     "blinn_phong_sample",
 ]
 
-MAT_BLINN_PHONG = 1
+DIFFUSE = 0
+SPECULAR = 3
+EXPONENT = 6
+NORM_FACTOR = 7
+LAYOUT = Layout(
+    MAT_PARAMS,
+    [
+        Param("diffuse", DIFFUSE, 3, texturable=True),
+        Param("specular", SPECULAR, 3),
+        Param("exponent", EXPONENT),
+        Param("norm_factor", NORM_FACTOR),
+    ],
+)
 #: Choices of the specular lobe's normalisation (see the module docstring).
 NORMALIZATIONS = ("driscoll", "exact")
 
@@ -127,7 +143,7 @@ class BlinnPhong:
     exponent: float = 32.0
     normalization: str = "driscoll"
 
-    tag: ClassVar[int] = MAT_BLINN_PHONG
+    tag: ClassVar[int]  # set by the registration below
 
     def __post_init__(self) -> None:
 
@@ -147,34 +163,40 @@ class BlinnPhong:
                 f"(got {self.normalization!r})"
             )
 
+    @classmethod
+    def white(cls) -> BlinnPhong:
+        """Its most reflective energy-conserving configuration: what the material
+        registry's white-furnace test checks (``tests/luxel/materials``)."""
+        return cls(diffuse=0.5, specular=0.5, normalization="exact")
+
     def params(self) -> np.ndarray:
         """The kernel row, ``(MAT_PARAMS,) float64``, laid out as the module documents."""
         row = np.zeros(MAT_PARAMS)
-        row[0:3] = self.diffuse
-        row[3:6] = self.specular
-        row[6] = self.exponent
-        row[7] = (
+        row[DIFFUSE : DIFFUSE + 3] = self.diffuse
+        row[SPECULAR : SPECULAR + 3] = self.specular
+        row[EXPONENT] = self.exponent
+        row[NORM_FACTOR] = (
             1.0 if self.normalization == "driscoll" else 1.0 / max_albedo(self.exponent)
         )
         return row
 
 
 @device
-def _lobes(params, base):
+def _lobes(params):
     """(kd, ks, n, probability of sampling the specular lobe)."""
-    ks = (params[3], params[4], params[5])
+    ks = (params[SPECULAR], params[SPECULAR + 1], params[SPECULAR + 2])
     # A texture may break kd + ks <= 1; clamp kd rather than gain energy (with the
     # unscaled ks, so the bound holds for both normalisations).
     kd = (
-        max(0.0, min(base[0], 1.0 - ks[0])),
-        max(0.0, min(base[1], 1.0 - ks[1])),
-        max(0.0, min(base[2], 1.0 - ks[2])),
+        max(0.0, min(params[DIFFUSE], 1.0 - ks[0])),
+        max(0.0, min(params[DIFFUSE + 1], 1.0 - ks[1])),
+        max(0.0, min(params[DIFFUSE + 2], 1.0 - ks[2])),
     )
     ld = luminance(kd)
     ls = luminance(ks)
     p_spec = ls / (ld + ls) if ld + ls > 0.0 else 0.0
-    k = params[7]
-    return kd, (ks[0] * k, ks[1] * k, ks[2] * k), params[6], p_spec
+    k = params[NORM_FACTOR]
+    return kd, (ks[0] * k, ks[1] * k, ks[2] * k), params[EXPONENT], p_spec
 
 
 @device
@@ -200,28 +222,28 @@ def _pdf_upper(n, p_spec, wo, wi):
 
 
 @device
-def blinn_phong_eval(params, base, wo, wi):
+def blinn_phong_eval(params, wo, wi):
     if wo[2] * wi[2] <= 0.0:
         return (0.0, 0.0, 0.0)
-    kd, ks, n, _ = _lobes(params, base)
+    kd, ks, n, _ = _lobes(params)
     # Two-sided: mirror both directions to +z.
     return _eval_upper(kd, ks, n, (wo[0], wo[1], abs(wo[2])), (wi[0], wi[1], abs(wi[2])))
 
 
 @device
-def blinn_phong_pdf(params, base, wo, wi):
+def blinn_phong_pdf(params, wo, wi):
     if wo[2] * wi[2] <= 0.0:
         return 0.0
-    _, _, n, p_spec = _lobes(params, base)
+    _, _, n, p_spec = _lobes(params)
     return _pdf_upper(n, p_spec, (wo[0], wo[1], abs(wo[2])), (wi[0], wi[1], abs(wi[2])))
 
 
 @device
-def blinn_phong_sample(params, base, wo, uc, u1, u2):
+def blinn_phong_sample(params, wo, uc, u1, u2):
     fail = ((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), 0.0, False)
     if wo[2] == 0.0:
         return fail
-    kd, ks, n, p_spec = _lobes(params, base)
+    kd, ks, n, p_spec = _lobes(params)
     flip = wo[2] < 0.0
     wo_up = (wo[0], wo[1], abs(wo[2]))
     if uc < p_spec:
@@ -239,3 +261,9 @@ def blinn_phong_sample(params, base, wo, uc, u1, u2):
     if flip:
         wi = (wi[0], wi[1], -wi[2])
     return wi, f, pdf, False
+
+
+MAT_BLINN_PHONG = register_material(
+    "blinn_phong", BlinnPhong, layout=LAYOUT, base="diffuse", tag=1,
+    eval=blinn_phong_eval, pdf=blinn_phong_pdf, sample=blinn_phong_sample,
+)  # fmt: skip

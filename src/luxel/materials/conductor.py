@@ -31,10 +31,11 @@ specular_reflectance : rgb or float, default (1.0, 1.0, 1.0)
     Tint R of the reflection, in [0, 1]. Texturable: this is the base colour. Leave at 1
     for physical realism.
 
-Row layout (``mat_params[m]``)
-    ``[0:3]`` specular_reflectance (replaced by the texture when there is one),
-    ``[3:6]`` eta, ``[6:9]`` k, ``[9]`` alpha_x, ``[10]`` alpha_y, ``[11]`` distribution
-    id (``microfacet.GGX`` / ``microfacet.BECKMANN``).
+Row layout (``mat_params[m]``, ``LAYOUT``)
+    ``TINT`` specular_reflectance (3 cells, texturable, the base colour), ``ETA`` (3),
+    ``K`` (3), ``ALPHA_X``, ``ALPHA_Y``, ``DISTRIBUTION`` (``microfacet.GGX`` /
+    ``microfacet.BECKMANN``). The widths are not texturable yet: the kernel relies on
+    ``params()`` widening a rough lobe's narrow axis.
 
 Sampling
     GGX: microfacet normals from the distribution of visible normals (Heitz, "Sampling
@@ -56,7 +57,9 @@ from typing import ClassVar
 import numpy as np
 
 from luxel.errors import LuxelError
+from luxel.kernel.registry import Layout, Param
 from luxel.kernel.scene_data import MAT_PARAMS
+from luxel.materials.bsdf import register_material
 from luxel.materials.fresnel import fresnel_conductor
 from luxel.materials.microfacet import (
     DISTRIBUTIONS,
@@ -80,7 +83,23 @@ __all__ = [
     "conductor_sample",
 ]
 
-MAT_CONDUCTOR = 4
+TINT = 0
+ETA = 3
+K = 6
+ALPHA_X = 9
+ALPHA_Y = 10
+DISTRIBUTION = 11
+LAYOUT = Layout(
+    MAT_PARAMS,
+    [
+        Param("specular_reflectance", TINT, 3, texturable=True),
+        Param("eta", ETA, 3),
+        Param("k", K, 3),
+        Param("alpha_x", ALPHA_X),
+        Param("alpha_y", ALPHA_Y),
+        Param("distribution", DISTRIBUTION),
+    ],
+)
 
 RGB = tuple[float, float, float]
 
@@ -115,7 +134,7 @@ class Conductor:
     specular_reflectance: RGB = (1.0, 1.0, 1.0)
     distribution: str = "ggx"
 
-    tag: ClassVar[int] = MAT_CONDUCTOR
+    tag: ClassVar[int]  # set by the registration below
 
     def __post_init__(self) -> None:
 
@@ -155,43 +174,50 @@ class Conductor:
         ):
             object.__setattr__(self, name, value)
 
+    @classmethod
+    def white(cls) -> Conductor:
+        """Its most reflective energy-conserving configuration: what the material
+        registry's white-furnace test checks (``tests/luxel/materials``)."""
+        return cls(specular_reflectance=1.0)
+
     def params(self) -> np.ndarray:
         """The kernel row, ``(MAT_PARAMS,) float64``, laid out as the module documents."""
         row = np.zeros(MAT_PARAMS)
-        row[0:3] = self.specular_reflectance
-        row[3:6] = self.eta
-        row[6:9] = self.k
+        row[TINT : TINT + 3] = self.specular_reflectance
+        row[ETA : ETA + 3] = self.eta
+        row[K : K + 3] = self.k
         ax, ay = float(self.alpha_x or 0.0), float(self.alpha_y or 0.0)
         if max(ax, ay) >= SMOOTH_ALPHA:
             # A rough lobe with one zero axis would divide by zero in D (pbrt-v4 clamps
             # the same way in TrowbridgeReitzDistribution).
             ax, ay = max(ax, MIN_ALPHA), max(ay, MIN_ALPHA)
-        row[9] = ax
-        row[10] = ay
-        row[11] = DISTRIBUTIONS[self.distribution]
+        row[ALPHA_X] = ax
+        row[ALPHA_Y] = ay
+        row[DISTRIBUTION] = DISTRIBUTIONS[self.distribution]
         return row
 
 
 @device
 def _fresnel_rgb(params, cos_theta):
     return (
-        fresnel_conductor(cos_theta, params[3], params[6]),
-        fresnel_conductor(cos_theta, params[4], params[7]),
-        fresnel_conductor(cos_theta, params[5], params[8]),
+        fresnel_conductor(cos_theta, params[ETA], params[K]),
+        fresnel_conductor(cos_theta, params[ETA + 1], params[K + 1]),
+        fresnel_conductor(cos_theta, params[ETA + 2], params[K + 2]),
     )
 
 
 @device
-def _eval_upper(params, base, wo, wi):
+def _eval_upper(params, wo, wi):
     """f for wo, wi both in the upper hemisphere, rough case."""
-    ax = params[9]
-    ay = params[10]
-    dist = int(params[11])
+    ax = params[ALPHA_X]
+    ay = params[ALPHA_Y]
+    dist = int(params[DISTRIBUTION])
     h = normalize((wo[0] + wi[0], wo[1] + wi[1], wo[2] + wi[2]))
     woh = wo[0] * h[0] + wo[1] * h[1] + wo[2] * h[2]
     F = _fresnel_rgb(params, woh)
     s = mf_d(dist, h, ax, ay) * mf_g2(dist, wo, wi, ax, ay) / (4.0 * wo[2] * wi[2])
-    return (base[0] * F[0] * s, base[1] * F[1] * s, base[2] * F[2] * s)
+    return (params[TINT] * F[0] * s, params[TINT + 1] * F[1] * s,
+            params[TINT + 2] * F[2] * s)  # fmt: skip
 
 
 @device
@@ -200,43 +226,56 @@ def _pdf_upper(params, wo, wi):
     woh = wo[0] * h[0] + wo[1] * h[1] + wo[2] * h[2]
     if woh <= 0.0:
         return 0.0
-    return mf_pdf(int(params[11]), wo, h, params[9], params[10]) / (4.0 * woh)
+    return mf_pdf(int(params[DISTRIBUTION]), wo, h, params[ALPHA_X],
+                  params[ALPHA_Y]) / (4.0 * woh)  # fmt: skip
 
 
 @device
-def conductor_eval(params, base, wo, wi):
-    if wo[2] * wi[2] <= 0.0 or ggx_is_smooth(params[9], params[10]):
+def conductor_eval(params, wo, wi):
+    if wo[2] * wi[2] <= 0.0 or ggx_is_smooth(params[ALPHA_X], params[ALPHA_Y]):
         return (0.0, 0.0, 0.0)
     # Two-sided: mirror both directions to +z.
-    return _eval_upper(
-        params, base, (wo[0], wo[1], abs(wo[2])), (wi[0], wi[1], abs(wi[2]))
-    )
+    return _eval_upper(params, (wo[0], wo[1], abs(wo[2])), (wi[0], wi[1], abs(wi[2])))
 
 
 @device
-def conductor_pdf(params, base, wo, wi):
-    if wo[2] * wi[2] <= 0.0 or ggx_is_smooth(params[9], params[10]):
+def conductor_pdf(params, wo, wi):
+    if wo[2] * wi[2] <= 0.0 or ggx_is_smooth(params[ALPHA_X], params[ALPHA_Y]):
         return 0.0
     return _pdf_upper(params, (wo[0], wo[1], abs(wo[2])), (wi[0], wi[1], abs(wi[2])))
 
 
 @device
-def conductor_sample(params, base, wo, uc, u1, u2):
+def conductor_sample(params, wo, uc, u1, u2):
     fail = ((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), 0.0, False)
     if wo[2] == 0.0:
         return fail
     sign = 1.0 if wo[2] > 0.0 else -1.0
-    if ggx_is_smooth(params[9], params[10]):
+    if ggx_is_smooth(params[ALPHA_X], params[ALPHA_Y]):
         F = _fresnel_rgb(params, wo[2])
         s = 1.0 / abs(wo[2])
-        f = (base[0] * F[0] * s, base[1] * F[1] * s, base[2] * F[2] * s)
+        f = (params[TINT] * F[0] * s, params[TINT + 1] * F[1] * s,
+             params[TINT + 2] * F[2] * s)  # fmt: skip
         return (-wo[0], -wo[1], wo[2]), f, 1.0, True
     wo_up = (wo[0], wo[1], abs(wo[2]))
-    h = mf_sample(int(params[11]), wo_up, params[9], params[10], u1, u2)
+    h = mf_sample(int(params[DISTRIBUTION]), wo_up, params[ALPHA_X], params[ALPHA_Y],
+                  u1, u2)  # fmt: skip
     wi = reflect(wo_up, h)
     # (A Beckmann normal facing away from wo reflects below the horizon too.)
     if wi[2] <= 0.0:
         return fail
-    f = _eval_upper(params, base, wo_up, wi)
+    f = _eval_upper(params, wo_up, wi)
     pdf = _pdf_upper(params, wo_up, wi)
     return (wi[0], wi[1], sign * wi[2]), f, pdf, False
+
+
+@device
+def conductor_is_delta(params):
+    return ggx_is_smooth(params[ALPHA_X], params[ALPHA_Y])
+
+
+MAT_CONDUCTOR = register_material(
+    "conductor", Conductor, layout=LAYOUT, base="specular_reflectance", tag=4,
+    eval=conductor_eval, pdf=conductor_pdf, sample=conductor_sample,
+    is_delta=conductor_is_delta,
+)  # fmt: skip

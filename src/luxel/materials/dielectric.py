@@ -22,10 +22,10 @@ specular_reflectance : rgb or float, default (1.0, 1.0, 1.0)
 specular_transmittance : rgb or float, default (1.0, 1.0, 1.0)
     Tint of the refracted light, in [0, 1]. Texturable: this is the base colour.
 
-Row layout (``mat_params[m]``)
-    ``[0:3]`` specular_transmittance (replaced by the texture when there is one),
-    ``[3:6]`` specular_reflectance, ``[6]`` int_ior, ``[7]`` ext_ior,
-    ``[8]`` eta = int_ior / ext_ior.
+Row layout (``mat_params[m]``, ``LAYOUT``)
+    ``TRANSMITTANCE`` specular_transmittance (3 cells, texturable, the base colour),
+    ``REFLECTANCE`` specular_reflectance (3 cells, texturable), ``INT_IOR``,
+    ``EXT_IOR``, ``ETA`` = int_ior / ext_ior.
 
 Sampling
     Delta lobes only. Reflection is chosen with probability F (returned as ``pdf``),
@@ -45,7 +45,9 @@ from typing import ClassVar
 import numpy as np
 
 from luxel.errors import LuxelError
+from luxel.kernel.registry import Layout, Param
 from luxel.kernel.scene_data import MAT_PARAMS
+from luxel.materials.bsdf import register_material
 from luxel.materials.fresnel import fresnel_dielectric, refract
 from luxel.materials.validation import real, rgb
 from luxel.util.jit import device
@@ -59,7 +61,21 @@ __all__ = [
     "dielectric_sample",
 ]
 
-MAT_DIELECTRIC = 3
+TRANSMITTANCE = 0
+REFLECTANCE = 3
+INT_IOR = 6
+EXT_IOR = 7
+ETA = 8
+LAYOUT = Layout(
+    MAT_PARAMS,
+    [
+        Param("specular_transmittance", TRANSMITTANCE, 3, texturable=True),
+        Param("specular_reflectance", REFLECTANCE, 3, texturable=True),
+        Param("int_ior", INT_IOR),
+        Param("ext_ior", EXT_IOR),
+        Param("eta", ETA),
+    ],
+)
 
 #: Named indices of refraction, the values of Mitsuba 3's dielectric IOR list (plugin
 #: reference, "dielectric"), at about 589 nm.
@@ -103,7 +119,7 @@ class Dielectric:
     specular_reflectance: tuple[float, float, float] = (1.0, 1.0, 1.0)
     specular_transmittance: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
-    tag: ClassVar[int] = MAT_DIELECTRIC
+    tag: ClassVar[int]  # set by the registration below
 
     def __post_init__(self) -> None:
 
@@ -117,40 +133,50 @@ class Dielectric:
         """Relative IOR int_ior / ext_ior."""
         return float(self.int_ior) / float(self.ext_ior)
 
+    @classmethod
+    def white(cls) -> Dielectric:
+        """Its most reflective energy-conserving configuration: what the material
+        registry's white-furnace test checks (``tests/luxel/materials``)."""
+        return cls()
+
     def params(self) -> np.ndarray:
         """The kernel row, ``(MAT_PARAMS,) float64``, laid out as the module documents."""
         row = np.zeros(MAT_PARAMS)
-        row[0:3] = self.specular_transmittance
-        row[3:6] = self.specular_reflectance
-        row[6] = self.int_ior
-        row[7] = self.ext_ior
-        row[8] = self.eta
+        row[TRANSMITTANCE : TRANSMITTANCE + 3] = self.specular_transmittance
+        row[REFLECTANCE : REFLECTANCE + 3] = self.specular_reflectance
+        row[INT_IOR] = self.int_ior
+        row[EXT_IOR] = self.ext_ior
+        row[ETA] = self.eta
         return row
 
 
 @device
-def dielectric_eval(params, base, wo, wi):
+def dielectric_eval(params, wo, wi):
     return (0.0, 0.0, 0.0)
 
 
 @device
-def dielectric_pdf(params, base, wo, wi):
+def dielectric_pdf(params, wo, wi):
     return 0.0
 
 
 @device
-def dielectric_sample(params, base, wo, uc, u1, u2):
+def dielectric_sample(params, wo, uc, u1, u2):
     fail = ((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), 0.0, False)
     if wo[2] == 0.0:
         return fail
-    eta = params[8]
+    eta = params[ETA]
     F = fresnel_dielectric(wo[2], eta)
     if uc < F:
         # Reflection (always, under total internal reflection where F = 1).
         s = F / abs(wo[2])
         return (
             (-wo[0], -wo[1], wo[2]),
-            (params[3] * s, params[4] * s, params[5] * s),
+            (
+                params[REFLECTANCE] * s,
+                params[REFLECTANCE + 1] * s,
+                params[REFLECTANCE + 2] * s,
+            ),  # fmt: skip
             F,
             True,
         )
@@ -159,4 +185,17 @@ def dielectric_sample(params, base, wo, uc, u1, u2):
         return fail
     T = 1.0 - F
     s = T / (abs(wi[2]) * etap * etap)
-    return wi, (base[0] * s, base[1] * s, base[2] * s), T, True
+    k = TRANSMITTANCE
+    return wi, (params[k] * s, params[k + 1] * s, params[k + 2] * s), T, True
+
+
+@device
+def dielectric_is_delta(params):
+    return True
+
+
+MAT_DIELECTRIC = register_material(
+    "dielectric", Dielectric, layout=LAYOUT, base="specular_transmittance", tag=3,
+    eval=dielectric_eval, pdf=dielectric_pdf, sample=dielectric_sample,
+    is_delta=dielectric_is_delta,
+)  # fmt: skip

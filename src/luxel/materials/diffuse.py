@@ -9,8 +9,8 @@ Parameters
 reflectance : rgb or float, default (0.5, 0.5, 0.5)
     Albedo rho per channel, in [0, 1]. Texturable: this is the base colour.
 
-Row layout (``mat_params[m]``)
-    ``[0:3]`` reflectance (replaced by the texture when there is one); the rest unused.
+Row layout (``mat_params[m]``, ``LAYOUT``)
+    ``REFLECTANCE`` (3 cells, texturable, the base colour); the rest unused.
 
 Sampling
     Cosine-weighted hemisphere (Malley's method), pdf = |cos theta_i| / pi, so every
@@ -27,14 +27,25 @@ from typing import ClassVar
 
 import numpy as np
 
+from luxel.kernel.registry import Layout, Param
 from luxel.kernel.scene_data import MAT_PARAMS
+from luxel.materials.bsdf import register_material
 from luxel.materials.validation import rgb
 from luxel.util.jit import device
 from luxel.util.sampling import INV_PI, sample_cosine_hemisphere
 
-__all__ = ["MAT_DIFFUSE", "Diffuse", "diffuse_eval", "diffuse_pdf", "diffuse_sample"]
+__all__ = [
+    "LAYOUT",
+    "MAT_DIFFUSE",
+    "REFLECTANCE",
+    "Diffuse",
+    "diffuse_eval",
+    "diffuse_pdf",
+    "diffuse_sample",
+]
 
-MAT_DIFFUSE = 0
+REFLECTANCE = 0
+LAYOUT = Layout(MAT_PARAMS, [Param("reflectance", REFLECTANCE, 3, texturable=True)])
 
 
 @dataclass(frozen=True)
@@ -43,7 +54,7 @@ class Diffuse:
 
     reflectance: tuple[float, float, float] = (0.5, 0.5, 0.5)
 
-    tag: ClassVar[int] = MAT_DIFFUSE
+    tag: ClassVar[int]  # set by the registration below
 
     def __post_init__(self) -> None:
 
@@ -51,29 +62,39 @@ class Diffuse:
             self, "reflectance", rgb("reflectance", self.reflectance, hi=1.0)
         )
 
+    @classmethod
+    def white(cls) -> Diffuse:
+        """Its most reflective energy-conserving configuration: what the material
+        registry's white-furnace test checks (``tests/luxel/materials``)."""
+        return cls(reflectance=1.0)
+
     def params(self) -> np.ndarray:
         """The kernel row, ``(MAT_PARAMS,) float64``, laid out as the module documents."""
         row = np.zeros(MAT_PARAMS)
-        row[0:3] = self.reflectance
+        row[REFLECTANCE : REFLECTANCE + 3] = self.reflectance
         return row
 
 
 @device
-def diffuse_eval(params, base, wo, wi):
+def diffuse_eval(params, wo, wi):
     if wo[2] * wi[2] <= 0.0:
         return (0.0, 0.0, 0.0)
-    return (base[0] * INV_PI, base[1] * INV_PI, base[2] * INV_PI)
+    return (
+        params[REFLECTANCE] * INV_PI,
+        params[REFLECTANCE + 1] * INV_PI,
+        params[REFLECTANCE + 2] * INV_PI,
+    )
 
 
 @device
-def diffuse_pdf(params, base, wo, wi):
+def diffuse_pdf(params, wo, wi):
     if wo[2] * wi[2] <= 0.0:
         return 0.0
     return abs(wi[2]) * INV_PI
 
 
 @device
-def diffuse_sample(params, base, wo, uc, u1, u2):
+def diffuse_sample(params, wo, uc, u1, u2):
     wi = sample_cosine_hemisphere(u1, u2)
     if wo[2] < 0.0:
         wi = (wi[0], wi[1], -wi[2])
@@ -81,7 +102,13 @@ def diffuse_sample(params, base, wo, uc, u1, u2):
         return (0.0, 0.0, 1.0), (0.0, 0.0, 0.0), 0.0, False
     return (
         wi,
-        diffuse_eval(params, base, wo, wi),
-        diffuse_pdf(params, base, wo, wi),
+        diffuse_eval(params, wo, wi),
+        diffuse_pdf(params, wo, wi),
         False,
     )
+
+
+MAT_DIFFUSE = register_material(
+    "diffuse", Diffuse, layout=LAYOUT, base="reflectance", lambertian=True, tag=0,
+    eval=diffuse_eval, pdf=diffuse_pdf, sample=diffuse_sample,
+)  # fmt: skip

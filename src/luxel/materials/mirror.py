@@ -10,8 +10,8 @@ Parameters
 reflectance : rgb or float, default (1.0, 1.0, 1.0)
     Reflectance per channel, in [0, 1]. Texturable: this is the base colour.
 
-Row layout (``mat_params[m]``)
-    ``[0:3]`` reflectance (replaced by the texture when there is one); the rest unused.
+Row layout (``mat_params[m]``, ``LAYOUT``)
+    ``REFLECTANCE`` (3 cells, texturable, the base colour); the rest unused.
 
 Sampling
     Deterministic: wi = (-wo.x, -wo.y, wo.z), chosen with probability 1 and
@@ -29,13 +29,24 @@ from typing import ClassVar
 
 import numpy as np
 
+from luxel.kernel.registry import Layout, Param
 from luxel.kernel.scene_data import MAT_PARAMS
+from luxel.materials.bsdf import register_material
 from luxel.materials.validation import rgb
 from luxel.util.jit import device
 
-__all__ = ["MAT_MIRROR", "Mirror", "mirror_eval", "mirror_pdf", "mirror_sample"]
+__all__ = [
+    "LAYOUT",
+    "MAT_MIRROR",
+    "REFLECTANCE",
+    "Mirror",
+    "mirror_eval",
+    "mirror_pdf",
+    "mirror_sample",
+]
 
-MAT_MIRROR = 2
+REFLECTANCE = 0
+LAYOUT = Layout(MAT_PARAMS, [Param("reflectance", REFLECTANCE, 3, texturable=True)])
 
 
 @dataclass(frozen=True)
@@ -44,7 +55,7 @@ class Mirror:
 
     reflectance: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
-    tag: ClassVar[int] = MAT_MIRROR
+    tag: ClassVar[int]  # set by the registration below
 
     def __post_init__(self) -> None:
 
@@ -52,27 +63,48 @@ class Mirror:
             self, "reflectance", rgb("reflectance", self.reflectance, hi=1.0)
         )
 
+    @classmethod
+    def white(cls) -> Mirror:
+        """Its most reflective energy-conserving configuration: what the material
+        registry's white-furnace test checks (``tests/luxel/materials``)."""
+        return cls(reflectance=1.0)
+
     def params(self) -> np.ndarray:
         """The kernel row, ``(MAT_PARAMS,) float64``, laid out as the module documents."""
         row = np.zeros(MAT_PARAMS)
-        row[0:3] = self.reflectance
+        row[REFLECTANCE : REFLECTANCE + 3] = self.reflectance
         return row
 
 
 @device
-def mirror_eval(params, base, wo, wi):
+def mirror_eval(params, wo, wi):
     return (0.0, 0.0, 0.0)
 
 
 @device
-def mirror_pdf(params, base, wo, wi):
+def mirror_pdf(params, wo, wi):
     return 0.0
 
 
 @device
-def mirror_sample(params, base, wo, uc, u1, u2):
+def mirror_sample(params, wo, uc, u1, u2):
     if wo[2] == 0.0:
         return (0.0, 0.0, 1.0), (0.0, 0.0, 0.0), 0.0, False
     inv_cos = 1.0 / abs(wo[2])
-    f = (base[0] * inv_cos, base[1] * inv_cos, base[2] * inv_cos)
+    f = (
+        params[REFLECTANCE] * inv_cos,
+        params[REFLECTANCE + 1] * inv_cos,
+        params[REFLECTANCE + 2] * inv_cos,
+    )
     return (-wo[0], -wo[1], wo[2]), f, 1.0, True
+
+
+@device
+def mirror_is_delta(params):
+    return True
+
+
+MAT_MIRROR = register_material(
+    "mirror", Mirror, layout=LAYOUT, base="reflectance", tag=2,
+    eval=mirror_eval, pdf=mirror_pdf, sample=mirror_sample, is_delta=mirror_is_delta,
+)  # fmt: skip

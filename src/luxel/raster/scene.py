@@ -55,7 +55,17 @@ from luxel.lights import (
     PointLight,
     SpotLight,
 )
-from luxel.materials import BlinnPhong, Conductor, Dielectric, Diffuse, Mirror
+from luxel.materials import (
+    MATERIALS,
+    BlinnPhong,
+    Conductor,
+    Dielectric,
+    Diffuse,
+    Mirror,
+    blinn_phong,
+    conductor,
+    dielectric,
+)
 from luxel.raster.shaders import (
     LIGHT_AREA,
     LIGHT_AREA_TWOSIDED,
@@ -235,27 +245,41 @@ def _sphere_mesh(shape: Shape) -> tuple[np.ndarray, ...]:
 
 
 def _material_uniforms(entry: MaterialEntry) -> dict[str, object]:
+    """Lambert + normalised Blinn-Phong uniforms that approximate ``entry``'s material.
+
+    Rows are read through each plugin's named offsets; a material raster does not know
+    is drawn as Lambert with its base colour (its plugin's ``base`` parameter).
+    """
     m = entry.material
     kd, ks, exponent, norm = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 1.0, 1.0
     if isinstance(m, Diffuse):
         kd = m.reflectance
     elif isinstance(m, BlinnPhong):
         row = m.params()
-        kd, ks, exponent, norm = m.diffuse, m.specular, m.exponent, float(row[7])
+        kd, ks, exponent = m.diffuse, m.specular, m.exponent
+        norm = float(row[blinn_phong.NORM_FACTOR])
     elif isinstance(m, Mirror):
         ks, exponent = m.reflectance, SMOOTH_EXPONENT
     elif isinstance(m, Conductor):
         row = m.params()
-        eta, k = row[3:6], row[6:9]
-        f0 = ((eta - 1.0) ** 2 + k**2) / ((eta + 1.0) ** 2 + k**2) * row[0:3]
-        alpha = math.sqrt(max(row[9] * row[10], 0.0))
+        eta = row[conductor.ETA : conductor.ETA + 3]
+        k = row[conductor.K : conductor.K + 3]
+        tint = row[conductor.TINT : conductor.TINT + 3]
+        f0 = ((eta - 1.0) ** 2 + k**2) / ((eta + 1.0) ** 2 + k**2) * tint
+        alpha = math.sqrt(max(row[conductor.ALPHA_X] * row[conductor.ALPHA_Y], 0.0))
         ks = tuple(float(c) for c in f0)
         exponent = SMOOTH_EXPONENT if alpha < 1e-3 else max(2.0 / alpha**2 - 2.0, 1.0)
     elif isinstance(m, Dielectric):
         row = m.params()
-        f0 = ((row[6] - row[7]) / (row[6] + row[7])) ** 2  # int_ior, ext_ior
-        ks = tuple(float(f0 * c) for c in row[3:6])
+        n1, n2 = row[dielectric.INT_IOR], row[dielectric.EXT_IOR]
+        f0 = ((n1 - n2) / (n1 + n2)) ** 2
+        refl = row[dielectric.REFLECTANCE : dielectric.REFLECTANCE + 3]
+        ks = tuple(float(f0 * c) for c in refl)
         exponent = SMOOTH_EXPONENT
+    else:
+        plugin = MATERIALS.of(m)
+        k0 = plugin.layout.offset(plugin.traits["base"])
+        kd = tuple(float(c) for c in m.params()[k0 : k0 + 3])
     return {
         "kd": tuple(float(c) for c in kd),
         "ks": tuple(float(c) for c in ks),

@@ -14,6 +14,7 @@ from luxel.accel.geometry import DEFAULT_UV, build_geometry, geometric_normals
 from luxel.errors import LuxelError
 from luxel.kernel.scene_data import SceneData, empty_scene_data
 from luxel.lights import AreaLight, compile_lights
+from luxel.materials import MATERIALS
 from luxel.scene.model import Scene
 from luxel.shapes.interaction import FLAG_FLIP_NORMALS, FLAG_HAS_NORMALS
 from luxel.shapes.tangents import vertex_tangents
@@ -36,19 +37,27 @@ def compile_scene(scene: Scene) -> SceneData:
     # ---- Materials and textures ------------------------------------------------------
     names = list(scene.materials)
     mat_index = {name: i for i, name in enumerate(names)}
-    textures = []
-    mat_tex = np.full(max(1, len(names)), -1, np.int32)
+    textures: list = []
+    mat_tex = np.zeros(max(1, len(names)) + 1, np.int32)
+    tex_bind: list[tuple[int, int, int]] = []
     mat_bump = np.full(max(1, len(names)), -1, np.int32)
     bumps = []
     rows = []
     tags = []
     for i, name in enumerate(names):
         entry = scene.materials[name]
+        try:
+            plugin = MATERIALS.of(entry.material)
+        except LuxelError as err:
+            raise LuxelError(
+                err.problem, file=where, element=f"material {name!r}"
+            ) from None
         rows.append(entry.material.params())
-        tags.append(entry.material.tag)
-        if entry.texture is not None:
-            mat_tex[i] = len(textures)
-            textures.append(entry.texture)
+        tags.append(plugin.tag)
+        for param, texture in _texture_bindings(plugin, entry, where, name):
+            tex_bind.append((len(textures), param.offset, param.size))
+            textures.append(texture)
+        mat_tex[i + 1] = len(tex_bind)
         if entry.bump is not None:
             mat_bump[i] = len(bumps)
             bumps.append(entry.bump)
@@ -161,6 +170,7 @@ def compile_scene(scene: Scene) -> SceneData:
         mat_tag=np.asarray(tags, np.int32),
         mat_params=np.stack(rows).astype(np.float64),
         mat_tex=mat_tex,
+        tex_bind=np.asarray(tex_bind, np.int32).reshape(-1, 3),
         tex_texels=tex_texels,
         mat_bump=mat_bump,
         bump_texels=bump_texels,
@@ -171,6 +181,25 @@ def compile_scene(scene: Scene) -> SceneData:
         scene_center=center,
         **light_fields,
     )
+
+
+def _texture_bindings(plugin, entry, where, name):
+    """``(Param, ImageTexture)`` for each textured parameter of a material entry: its
+    base colour's texture first, then the others by name."""
+    out = []
+    if entry.texture is not None:
+        out.append((plugin.layout[plugin.traits["base"]], entry.texture))
+    for key, texture in entry.textures.items():
+        if key not in plugin.layout or not plugin.layout[key].texturable:
+            valid = ", ".join(p.name for p in plugin.layout.texturable) or "none"
+            raise LuxelError(
+                f"parameter {key!r} of material type {plugin.name!r} cannot be "
+                f"textured (texturable: {valid})",
+                file=where,
+                element=f"material {name!r}",
+            )
+        out.append((plugin.layout[key], texture))
+    return out
 
 
 def _geometric_normals(tris: np.ndarray) -> np.ndarray:

@@ -69,12 +69,24 @@ class Shape:
 
 @dataclass
 class MaterialEntry:
-    """A material and, optionally, the texture that replaces its base colour and the
-    bump map that perturbs its shading normal (``luxel.textures.bump``)."""
+    """A material, the textures of its texturable parameters, and the bump map that
+    perturbs its shading normal (``luxel.textures.bump``).
+
+    Attributes
+    ----------
+    material : Material
+        A registered material plugin's object.
+    texture : ImageTexture, optional
+        The texture of its base colour (the plugin's ``base`` parameter).
+    bump : BumpMap, optional
+    textures : dict of str to ImageTexture
+        Textures of other texturable parameters, by parameter name.
+    """
 
     material: Any
     texture: ImageTexture | None = None
     bump: BumpMap | None = None
+    textures: dict[str, ImageTexture] = field(default_factory=dict)
 
 
 @dataclass

@@ -24,7 +24,7 @@ def _lum(c):
 
 
 def test_registered_with_its_tag(lk):
-    assert LIGHTS["directional"] is DirectionalLight and LIGHT_DIRECTIONAL == 4
+    assert LIGHTS["directional"].cls is DirectionalLight and LIGHT_DIRECTIONAL == 4
     scene = lk.make_scene([DirectionalLight((0, 0, -1))], empty_geometry(), n_shapes=0)
     assert scene.light_type[0] == LIGHT_DIRECTIONAL
 

@@ -60,7 +60,7 @@ def _mixed(lk):
 
 
 def test_registry_and_tags():
-    assert LIGHTS == {
+    assert LIGHTS.classes() == {
         "area": AreaLight,
         "point": PointLight,
         "constant": ConstantEnvironment,

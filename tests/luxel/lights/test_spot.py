@@ -45,7 +45,7 @@ def _frame(axis):
 
 
 def test_registered_with_its_tag(lk):
-    assert LIGHTS["spot"] is SpotLight and LIGHT_SPOT == 5
+    assert LIGHTS["spot"].cls is SpotLight and LIGHT_SPOT == 5
     scene = lk.make_scene(
         [SpotLight((0, 0, 0), (0, 0, -1))], empty_geometry(), n_shapes=0
     )

@@ -17,7 +17,14 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from luxel.materials import bsdf_eval, bsdf_pdf, bsdf_sample
+from luxel.materials import (
+    MATERIALS,
+    bsdf_eval,
+    bsdf_is_delta,
+    bsdf_pdf,
+    bsdf_sample,
+    make_bsdf,
+)
 
 #: Per-test significance for chi-square. With fixed seeds the outcome is deterministic;
 #: 1e-3 leaves room for ~10 tests per file at a family-wise level of about 1 %.
@@ -25,16 +32,15 @@ P_MIN = 1e-3
 
 
 @numba.njit
-def _sample_many(tag, params, base, wo, u):
+def _sample_many(bsdf, wo, u):
     n = u.shape[0]
     wi = np.empty((n, 3))
     f = np.empty((n, 3))
     pdf = np.empty(n)
     delta = np.empty(n, np.bool_)
     w = (wo[0], wo[1], wo[2])
-    b = (base[0], base[1], base[2])
     for i in range(n):
-        d, fi, p, de = bsdf_sample(tag, params, b, w, u[i, 0], u[i, 1], u[i, 2])
+        d, fi, p, de = bsdf_sample(bsdf, w, u[i, 0], u[i, 1], u[i, 2])
         for k in range(3):
             wi[i, k] = d[k]
             f[i, k] = fi[k]
@@ -44,26 +50,24 @@ def _sample_many(tag, params, base, wo, u):
 
 
 @numba.njit
-def _eval_many(tag, params, base, wo, wi):
+def _eval_many(bsdf, wo, wi):
     n = wi.shape[0]
     f = np.empty((n, 3))
     w = (wo[0], wo[1], wo[2])
-    b = (base[0], base[1], base[2])
     for i in range(n):
-        fi = bsdf_eval(tag, params, b, w, (wi[i, 0], wi[i, 1], wi[i, 2]))
+        fi = bsdf_eval(bsdf, w, (wi[i, 0], wi[i, 1], wi[i, 2]))
         for k in range(3):
             f[i, k] = fi[k]
     return f
 
 
 @numba.njit
-def _pdf_many(tag, params, base, wo, wi):
+def _pdf_many(bsdf, wo, wi):
     n = wi.shape[0]
     pdf = np.empty(n)
     w = (wo[0], wo[1], wo[2])
-    b = (base[0], base[1], base[2])
     for i in range(n):
-        pdf[i] = bsdf_pdf(tag, params, b, w, (wi[i, 0], wi[i, 1], wi[i, 2]))
+        pdf[i] = bsdf_pdf(bsdf, w, (wi[i, 0], wi[i, 1], wi[i, 2]))
     return pdf
 
 
@@ -80,26 +84,31 @@ def uniform_sphere(n: int, rng: np.random.Generator) -> np.ndarray:
     return v / np.linalg.norm(v, axis=1, keepdims=True)
 
 
+def bsdf_of(material, base=None):
+    """The :class:`BSDF` of ``material``; ``base`` replaces its base colour (as a texel
+    of a texture on it would, through the surface step)."""
+    row = material.params()
+    if base is not None:
+        plugin = MATERIALS.of(material)
+        k = plugin.layout.offset(plugin.traits["base"])
+        row[k : k + 3] = base
+    return make_bsdf(material, row)
+
+
 def sample(material, wo, n: int, seed: int, base=None):
     """``bsdf_sample`` for ``n`` random sample triples: ``(wi, f, pdf, delta)`` arrays."""
-    params = material.params()
-    b = params[0:3] if base is None else np.asarray(base, np.float64)
     u = np.random.default_rng(seed).random((n, 3))
-    return _sample_many(material.tag, params, b, np.asarray(wo, np.float64), u)
+    return _sample_many(bsdf_of(material, base), np.asarray(wo, np.float64), u)
 
 
 def evaluate(material, wo, wi, base=None):
     """``bsdf_eval`` for each row of ``wi`` ``(n, 3)``: ``(n, 3)``."""
-    params = material.params()
-    b = params[0:3] if base is None else np.asarray(base, np.float64)
-    return _eval_many(material.tag, params, b, np.asarray(wo, np.float64), wi)
+    return _eval_many(bsdf_of(material, base), np.asarray(wo, np.float64), wi)
 
 
 def density(material, wo, wi, base=None):
     """``bsdf_pdf`` for each row of ``wi`` ``(n, 3)``: ``(n,)``."""
-    params = material.params()
-    b = params[0:3] if base is None else np.asarray(base, np.float64)
-    return _pdf_many(material.tag, params, b, np.asarray(wo, np.float64), wi)
+    return _pdf_many(bsdf_of(material, base), np.asarray(wo, np.float64), wi)
 
 
 def _gauss_rects(fn, rects: np.ndarray, nodes: int) -> np.ndarray:
@@ -242,18 +251,61 @@ def assert_sample_consistent(material, wo, n: int = 2000, seed: int = 7) -> None
     np.testing.assert_allclose(np.linalg.norm(wi[ok], axis=1), 1.0, rtol=1e-9)
 
 
+# ---- The checks of every registered material -----------------------------------------
+# For non-delta materials: samples carry bsdf_eval and bsdf_pdf of their direction;
+# chi-square of sampling against the pdf at three angles; reciprocity f(wo, wi) =
+# f(wi, wo) (reflection: every non-delta material luxel has); the sampled albedo
+# agrees with a uniform-sphere estimate. For all: white furnace, the albedo
+# E[f |cos| / pdf] is at most 1 (within 4.5 standard errors) from the front side.
+
+THETAS = (10.0, 45.0, 80.0)
+
+
+def is_delta(material) -> bool:
+    return bool(bsdf_is_delta(make_bsdf(material)))
+
+
+def check_material(material, *, n: int = 100_000) -> None:
+    """The checks every registered material must pass (``test_registered.py``)."""
+    bk = SimpleNamespace(**_KIT)
+    delta = is_delta(material)
+    for theta in THETAS:
+        wo = bk.direction(theta)
+        mean, err = bk.albedo_sampled(material, wo, n, seed=11)
+        assert np.all(mean <= 1.0 + 4.5 * err + 1e-9), (material, theta, mean, err)
+        if delta:
+            continue
+        bk.assert_sample_consistent(material, wo)
+        assert bk.chi2_pvalue(material, wo, n_samples=n) > bk.P_MIN, (material, theta)
+        ref, ref_err = bk.albedo_uniform(material, wo, 4 * n, seed=12)
+        tol = 5.0 * np.hypot(err, ref_err) + 1e-6
+        assert np.all(np.abs(mean - ref) <= tol), (material, theta, mean, ref)
+    if not delta:
+        rng = np.random.default_rng(5)
+        wo = bk.uniform_sphere(64, rng)
+        wi = bk.uniform_sphere(64, rng)
+        for a, b in zip(wo, wi, strict=True):
+            f_ab = bk.evaluate(material, a, b[None])[0]
+            f_ba = bk.evaluate(material, b, a[None])[0]
+            np.testing.assert_allclose(f_ab, f_ba, rtol=1e-9, atol=1e-12)
+
+
 @pytest.fixture(scope="session")
 def bk():
     """BSDF test kit: batch loops, chi-square, furnace estimates."""
-    return SimpleNamespace(
-        P_MIN=P_MIN,
-        direction=direction,
-        uniform_sphere=uniform_sphere,
-        sample=sample,
-        evaluate=evaluate,
-        density=density,
-        chi2_pvalue=chi2_pvalue,
-        albedo_sampled=albedo_sampled,
-        albedo_uniform=albedo_uniform,
-        assert_sample_consistent=assert_sample_consistent,
-    )
+    return SimpleNamespace(**_KIT, check_material=check_material)
+
+
+_KIT = dict(
+    P_MIN=P_MIN,
+    direction=direction,
+    uniform_sphere=uniform_sphere,
+    sample=sample,
+    evaluate=evaluate,
+    density=density,
+    chi2_pvalue=chi2_pvalue,
+    albedo_sampled=albedo_sampled,
+    albedo_uniform=albedo_uniform,
+    assert_sample_consistent=assert_sample_consistent,
+    bsdf_of=bsdf_of,
+)

@@ -10,7 +10,7 @@ import pytest
 from scipy import integrate
 
 from luxel.errors import LuxelError
-from luxel.materials import MAT_CONDUCTOR, Conductor, bsdf_is_delta
+from luxel.materials import MAT_CONDUCTOR, Conductor, bsdf_is_delta, make_bsdf
 from luxel.materials.conductor import METALS
 from luxel.materials.fresnel import fresnel_conductor
 from luxel.materials.microfacet import (
@@ -178,7 +178,7 @@ def test_reciprocity(bk, ax, ay, dist):
 @pytest.mark.parametrize("theta", [0.0, 45.0, 80.0, 135.0])
 def test_smooth_conductor_is_a_fresnel_mirror(bk, theta):
     m = Conductor(material="Au", alpha=0.0)
-    assert bsdf_is_delta(m.tag, m.params())
+    assert bsdf_is_delta(make_bsdf(m))
     wo = bk.direction(theta)
     wi, f, pdf, delta = bk.sample(m, wo, 10, seed=0)
     assert delta.all()
@@ -191,11 +191,11 @@ def test_smooth_conductor_is_a_fresnel_mirror(bk, theta):
 
 def test_delta_threshold():
     just_rough = Conductor(alpha=SMOOTH_ALPHA)
-    assert not bsdf_is_delta(just_rough.tag, just_rough.params())
+    assert not bsdf_is_delta(make_bsdf(just_rough))
     smooth = Conductor(alpha_x=0.5 * SMOOTH_ALPHA, alpha_y=0.9 * SMOOTH_ALPHA)
-    assert bsdf_is_delta(smooth.tag, smooth.params())
+    assert bsdf_is_delta(make_bsdf(smooth))
     aniso = Conductor(alpha_x=0.5 * SMOOTH_ALPHA, alpha_y=0.2)
-    assert not bsdf_is_delta(aniso.tag, aniso.params())
+    assert not bsdf_is_delta(make_bsdf(aniso))
 
 
 def test_one_zero_axis_of_a_rough_lobe_stays_finite(bk):

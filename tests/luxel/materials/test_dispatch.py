@@ -6,8 +6,10 @@ import numpy as np
 import pytest
 
 from luxel.errors import LuxelError
+from luxel.kernel.registry import current_plugins
 from luxel.kernel.scene_data import MAT_PARAMS
 from luxel.materials import (
+    BSDF,
     MAT_BLINN_PHONG,
     MAT_CONDUCTOR,
     MAT_DIELECTRIC,
@@ -19,10 +21,12 @@ from luxel.materials import (
     Dielectric,
     Diffuse,
     Mirror,
+    bsdf_base,
     bsdf_eval,
     bsdf_is_delta,
     bsdf_pdf,
     bsdf_sample,
+    make_bsdf,
     make_material,
 )
 from luxel.materials.blinn_phong import (
@@ -58,13 +62,14 @@ def test_tags_and_registry():
         3,
         4,
     )
-    assert {name: cls.tag for name, cls in MATERIALS.items()} == {
+    assert {p.name: p.cls.tag for p in MATERIALS} == {
         "diffuse": MAT_DIFFUSE,
         "blinn_phong": MAT_BLINN_PHONG,
         "mirror": MAT_MIRROR,
         "dielectric": MAT_DIELECTRIC,
         "conductor": MAT_CONDUCTOR,
     }
+    assert len({p.tag for p in MATERIALS}) == len(MATERIALS)
 
 
 @pytest.mark.parametrize(("material", "funcs"), EXAMPLES)
@@ -72,7 +77,7 @@ def test_dispatch_matches_the_module_functions(material, funcs):
     ev, pd, sm = funcs
     p = material.params()
     assert p.shape == (MAT_PARAMS,) and p.dtype == np.float64
-    base = tuple(p[0:3])
+    bsdf = make_bsdf(material)
     rng = np.random.default_rng(0)
     for _ in range(50):
         wo = rng.normal(size=3)
@@ -81,14 +86,14 @@ def test_dispatch_matches_the_module_functions(material, funcs):
         wi = tuple(wi / np.linalg.norm(wi))
         uc, u1, u2 = rng.random(3)
         # Equal up to rounding: fast-math may contract differently once inlined.
-        assert bsdf_eval(material.tag, p, base, wo, wi) == pytest.approx(
-            ev(p, base, wo, wi), rel=1e-12, abs=1e-300
+        assert bsdf_eval(bsdf, wo, wi) == pytest.approx(
+            ev(p, wo, wi), rel=1e-12, abs=1e-300
         )
-        assert bsdf_pdf(material.tag, p, base, wo, wi) == pytest.approx(
-            pd(p, base, wo, wi), rel=1e-12, abs=1e-300
+        assert bsdf_pdf(bsdf, wo, wi) == pytest.approx(
+            pd(p, wo, wi), rel=1e-12, abs=1e-300
         )
-        got = bsdf_sample(material.tag, p, base, wo, uc, u1, u2)
-        want = sm(p, base, wo, uc, u1, u2)
+        got = bsdf_sample(bsdf, wo, uc, u1, u2)
+        want = sm(p, wo, uc, u1, u2)
         assert got[3] == want[3]
         assert got[0] == pytest.approx(want[0], rel=1e-12, abs=1e-15)
         assert got[1] == pytest.approx(want[1], rel=1e-12, abs=1e-300)
@@ -96,32 +101,41 @@ def test_dispatch_matches_the_module_functions(material, funcs):
 
 
 def test_is_delta():
-    p = np.zeros(MAT_PARAMS)
-    assert not bsdf_is_delta(MAT_DIFFUSE, Diffuse().params())
-    assert not bsdf_is_delta(MAT_BLINN_PHONG, BlinnPhong().params())
-    assert bsdf_is_delta(MAT_MIRROR, Mirror().params())
-    assert bsdf_is_delta(MAT_DIELECTRIC, Dielectric().params())
-    assert not bsdf_is_delta(MAT_CONDUCTOR, Conductor(alpha=0.1).params())
-    assert bsdf_is_delta(MAT_CONDUCTOR, Conductor(alpha=0.0).params())
-    assert not bsdf_is_delta(99, p)
+    assert not bsdf_is_delta(make_bsdf(Diffuse()))
+    assert not bsdf_is_delta(make_bsdf(BlinnPhong()))
+    assert bsdf_is_delta(make_bsdf(Mirror()))
+    assert bsdf_is_delta(make_bsdf(Dielectric()))
+    assert not bsdf_is_delta(make_bsdf(Conductor(alpha=0.1)))
+    assert bsdf_is_delta(make_bsdf(Conductor(alpha=0.0)))
+    unknown = BSDF(current_plugins(), 99, np.zeros(MAT_PARAMS))
+    assert not bsdf_is_delta(unknown)
 
 
 def test_unknown_tag_is_black_and_fails_to_sample():
-    p = np.zeros(MAT_PARAMS)
+    bsdf = BSDF(current_plugins(), 99, np.zeros(MAT_PARAMS))
     wo = (0.0, 0.0, 1.0)
-    assert bsdf_eval(99, p, (1.0, 1.0, 1.0), wo, wo) == (0.0, 0.0, 0.0)
-    assert bsdf_pdf(99, p, (1.0, 1.0, 1.0), wo, wo) == 0.0
-    assert bsdf_sample(99, p, (1.0, 1.0, 1.0), wo, 0.5, 0.5, 0.5)[2] == 0.0
+    assert bsdf_eval(bsdf, wo, wo) == (0.0, 0.0, 0.0)
+    assert bsdf_pdf(bsdf, wo, wo) == 0.0
+    assert bsdf_sample(bsdf, wo, 0.5, 0.5, 0.5)[2] == 0.0
 
 
-def test_base_colour_is_params_0_to_2():
-    assert Diffuse(reflectance=(0.1, 0.2, 0.3)).params()[0:3].tolist() == [0.1, 0.2, 0.3]
-    assert BlinnPhong(diffuse=(0.1, 0.2, 0.3)).params()[0:3].tolist() == [0.1, 0.2, 0.3]
-    assert Mirror(reflectance=(0.1, 0.2, 0.3)).params()[0:3].tolist() == [0.1, 0.2, 0.3]
-    d = Dielectric(specular_transmittance=(0.1, 0.2, 0.3))
-    assert d.params()[0:3].tolist() == [0.1, 0.2, 0.3]
-    c = Conductor(specular_reflectance=(0.1, 0.2, 0.3))
-    assert c.params()[0:3].tolist() == [0.1, 0.2, 0.3]
+@pytest.mark.parametrize(
+    ("material", "base"),
+    [
+        (Diffuse(reflectance=(0.1, 0.2, 0.3)), "reflectance"),
+        (BlinnPhong(diffuse=(0.1, 0.2, 0.3)), "diffuse"),
+        (Mirror(reflectance=(0.1, 0.2, 0.3)), "reflectance"),
+        (Dielectric(specular_transmittance=(0.1, 0.2, 0.3)), "specular_transmittance"),
+        (Conductor(specular_reflectance=(0.1, 0.2, 0.3)), "specular_reflectance"),
+    ],
+)
+def test_base_colour_is_the_named_parameter(material, base):
+    plugin = MATERIALS.of(material)
+    assert plugin.traits["base"] == base
+    assert plugin.layout[base].texturable
+    k = plugin.layout.offset(base)
+    assert material.params()[k : k + 3].tolist() == [0.1, 0.2, 0.3]
+    assert bsdf_base(make_bsdf(material)) == pytest.approx((0.1, 0.2, 0.3))
 
 
 def test_the_texture_colour_replaces_params_base(bk):
@@ -164,7 +178,7 @@ def test_make_material_unknown_type():
         make_material("plastic", {}, file="scene.toml", element="materials.red")
     text = str(info.value)
     assert text.startswith("scene.toml: materials.red: unknown material type 'plastic'")
-    for name in MATERIALS:
+    for name in MATERIALS.names():
         assert name in text
 
 

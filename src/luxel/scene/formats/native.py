@@ -32,12 +32,13 @@ from luxel.lights import (
     PointLight,
     SpotLight,
 )
-from luxel.materials import Diffuse, make_material
+from luxel.materials import MATERIALS, Diffuse, make_material
 from luxel.samplers import SAMPLERS
 from luxel.scene.model import MaterialEntry, RenderSettings, Scene, Shape
 from luxel.shapes.mesh import TriangleMesh, cube, rectangle
 from luxel.textures import ImageTexture
 from luxel.textures.bump import BumpMap
+from luxel.textures.procedural import checkerboard_texture
 from luxel.util import transform as tf
 
 __all__ = ["load_toml", "scene_from_dict"]
@@ -301,8 +302,59 @@ def _material(name: str, data: Any, base_dir: Path, source: str | None) -> Mater
             raise LuxelError(f"{err.problem} ({path.name})", file=source,
                              element=t.element) from None  # fmt: skip
     fields = t.rest()
+    if kind not in MATERIALS:
+        make_material(kind, fields, file=source, element=t.element)  # names the types
+    textures = {}
+    for key in [k for k, v in fields.items() if isinstance(v, dict)]:
+        textures[key] = _param_texture(kind, key, fields.pop(key), base_dir, t)
     material = make_material(kind, fields, file=source, element=t.element)
-    return MaterialEntry(material, texture, bump)
+    return MaterialEntry(material, texture, bump, textures)
+
+
+def _param_texture(kind: str, key: str, data: Any, base_dir: Path, owner: _Table):
+    """The texture a material parameter is given as: ``{ texture = "file.png", srgb,
+    scale, offset }`` (an image) or ``{ checkerboard = [c0, c1], cells = [nu, nv] }``
+    (procedural); only parameters the material declares texturable may be."""
+    where = f"{owner.element}.{key}"
+    plugin = MATERIALS[kind]
+    if key not in plugin.layout or not plugin.layout[key].texturable:
+        valid = ", ".join(p.name for p in plugin.layout.texturable)
+        raise LuxelError(
+            f"{key!r} cannot be a texture for material type {kind!r} "
+            f"(texturable: {valid or 'none'})",
+            file=owner.source,
+            element=where,
+        )
+    t = _Table(data, where, owner.source)
+    try:
+        if t.has("texture"):
+            path = _resolve(base_dir, t.string("texture"), t, "texture")
+            # Colours are sRGB-encoded in 8-bit files; other parameters are plain data.
+            srgb = t.boolean("srgb", plugin.layout[key].size == 3)
+            tex = ImageTexture.from_file(path, srgb=srgb)
+        elif t.has("checkerboard"):
+            colors = t.require("checkerboard")
+            if not isinstance(colors, list) or len(colors) != 2:
+                raise t.error("must be two colours", "checkerboard")
+            cells = t.vector("cells", 2, (2.0, 2.0))
+            pair = [c if isinstance(c, list) else [c, c, c] for c in colors]
+            try:
+                tex = checkerboard_texture(pair[0], pair[1], cells[0], cells[1])
+            except ValueError as err:
+                raise t.error(str(err)) from None
+        else:
+            raise t.error("give 'texture' (an image file) or 'checkerboard'")
+        tex = replace(
+            tex,
+            uv_scale=t.vector("scale", 2, (1.0, 1.0)),
+            uv_offset=t.vector("offset", 2, (0.0, 0.0)),
+        )
+    except LuxelError as err:
+        if err.file is not None:
+            raise
+        raise LuxelError(err.problem, file=owner.source, element=where) from None
+    t.done()
+    return tex
 
 
 _SHAPE_TYPES = ("rectangle", "cube", "sphere", "mesh")
