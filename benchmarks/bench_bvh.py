@@ -8,7 +8,8 @@ figure gets a ratio line (issue targets: rays >= 0.6x Embree's, build <= 1.5x).
 Scene
     A displaced icosphere. The 20 faces of a unit icosahedron are split ``level`` times
     into 4 (edge midpoints), giving ``20 * 4**level`` triangles (1,310,720 at level 8,
-    the size of the mesh in PERFORMANCE.md); every vertex is then pushed onto the radius
+    the mesh of the Embree measurements in docs/performance.md); every vertex is then
+    pushed onto the radius
 
         r(p) = 1 + 0.08 sin(7 x) sin(9 y) sin(11 z) + 0.02 sin(31 x + 17 y + 23 z)
 

@@ -1,6 +1,6 @@
 """The kernels stay valid Python: ``NUMBA_DISABLE_JIT=1`` renders the same image.
 
-The debug mode (STYLE.md, habit 10) runs every kernel as plain Python, for pdb and
+The debug mode runs every kernel as plain Python from the same source, for pdb and
 coverage. A subprocess renders the default scene through the CLI with the JIT disabled;
 its EXR must match, to float32 rounding (fast-math may reorder a few operations), the
 jitted render of the same settings in this process. Tiny images: plain Python is slow.

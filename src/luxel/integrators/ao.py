@@ -62,6 +62,14 @@ def options_array(
     return a
 
 
+def furnace(albedo: float, Le: float, radius: float) -> float:
+    """This integrator's value at every pixel of the furnace, a closed sphere of
+    ``radius`` with Lambertian walls of ``albedo`` that emit ``Le``, seen from its
+    centre (``None``: not one number). Here: every occlusion ray meets the wall."""
+    del albedo, Le, radius
+    return 0.0
+
+
 @device
 def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp):
     t, prim, b1, b2 = intersect_closest(scene, o, d, 0.0, np.inf)

@@ -20,6 +20,14 @@ OPTIONS: dict[str, tuple[type, object, str]] = {}
 options_array = no_options
 
 
+def furnace(albedo: float, Le: float, radius: float) -> float:
+    """This integrator's value at every pixel of the furnace, a closed sphere of
+    ``radius`` with Lambertian walls of ``albedo`` that emit ``Le``, seen from its
+    centre (``None``: not one number). Here: the distance to the wall."""
+    del albedo, Le
+    return radius
+
+
 @device
 def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp):
     t, prim, b1, b2 = intersect_closest(scene, o, d, 0.0, np.inf)

@@ -760,6 +760,15 @@ def li(scene, opts, aux, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index
     return L
 
 
+def furnace(albedo: float, Le: float, radius: float) -> float:
+    """This integrator's value at every pixel of the furnace, a closed sphere of
+    ``radius`` with Lambertian walls of ``albedo`` that emit ``Le``, seen from its
+    centre (``None``: not one number). Here: L = Le + a L, the bounces through the
+    cache."""
+    del radius
+    return Le / (1.0 - albedo)
+
+
 # ---- Building the cache (Python orchestrates, kernels compute) -------------------------
 
 

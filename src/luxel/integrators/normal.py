@@ -28,6 +28,14 @@ def options_array(raw: bool = False) -> np.ndarray:
     return a
 
 
+def furnace(albedo: float, Le: float, radius: float) -> float | None:
+    """This integrator's value at every pixel of the furnace, a closed sphere of
+    ``radius`` with Lambertian walls of ``albedo`` that emit ``Le``, seen from its
+    centre (``None``: not one number). Here: the normal varies over the image."""
+    del albedo, Le, radius
+    return None
+
+
 @device
 def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp):
     t, prim, b1, b2 = intersect_closest(scene, o, d, 0.0, np.inf)

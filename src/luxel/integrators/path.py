@@ -71,6 +71,14 @@ def options_array(
     return a
 
 
+def furnace(albedo: float, Le: float, radius: float) -> float:
+    """This integrator's value at every pixel of the furnace, a closed sphere of
+    ``radius`` with Lambertian walls of ``albedo`` that emit ``Le``, seen from its
+    centre (``None``: not one number). Here: L = Le + a L."""
+    del radius
+    return Le / (1.0 - albedo)
+
+
 @device
 def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp):
     L, _ = trace(scene, int(opts[0]), int(opts[1]), int(opts[2]), o, d, skind, seed,

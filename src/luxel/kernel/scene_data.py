@@ -51,7 +51,7 @@ class Geometry(NamedTuple):
     ----------
     tri_p0, tri_e1, tri_e2 : (T, 3) float32
         First vertex and the two edges ``p1 - p0``, ``p2 - p0`` (precomputed edges are
-        1.5x faster to intersect, PERFORMANCE.md).
+        1.5x faster to intersect, docs/performance.md).
     tri_n : (T, 3, 3) or (0, 3, 3) float32
         Per-vertex unit shading normals, rows are vertices; read only for shapes with
         ``FLAG_HAS_NORMALS`` (equal to the geometric normal for the other shapes of a

@@ -2,8 +2,8 @@
 
 A triangle is stored as its first vertex ``p0`` and the edges ``e1 = p1 - p0``,
 ``e2 = p2 - p0`` (float32, :class:`luxel.kernel.scene_data.Geometry`); precomputing the
-edges
-makes the test 1.5x faster (PERFORMANCE.md). A point of the triangle is
+edges makes the test 1.5x faster (docs/performance.md, "Facts"). A point of the triangle
+is
 ``p0 + b1 e1 + b2 e2`` with barycentrics ``b1, b2 >= 0``, ``b1 + b2 <= 1``; ``b1`` and
 ``b2`` weight ``p1`` and ``p2``, and ``b0 = 1 - b1 - b2`` weights ``p0``.
 

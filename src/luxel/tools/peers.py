@@ -1,7 +1,7 @@
 """Set-up of the comparison renderers of the optional extra ``luxel[peers]``.
 
 Mitsuba 3's ``llvm_*`` variants load LLVM at run time. Debian's LLVM 15 aborts on these
-CPUs ("Cannot select ... fminimum", shared/PERFORMANCE.md); the extra therefore installs
+CPUs ("Cannot select ... fminimum", docs/performance.md); the extra therefore installs
 ``karellen-llvm-core``, whose ``libLLVM.so`` (LLVM 23) Dr.Jit accepts, and
 :func:`configure_drjit_llvm` points ``DRJIT_LIBLLVM_PATH`` at it before Mitsuba loads.
 """

@@ -25,7 +25,8 @@ def source_digest() -> str:
 
     Numba's cache checks only a function's own file, so a kernel that inlines helpers
     from other modules would keep running stale code after those change
-    (PERFORMANCE.md). Keying the cache directory by the whole package's source makes any
+    (docs/performance.md, "Facts"). Keying the cache directory by the whole package's
+    source makes any
     change start a fresh cache.
     """
     root = Path(__file__).resolve().parents[1]

@@ -2,7 +2,7 @@
 
 Nothing here has state. A random number is ``hash_to_float(hash4(seed, pixel, index,
 dim))``: the same coordinates always give the same bits, whatever the thread count or the
-order in which samples are drawn (STYLE.md, habit 5).
+order in which samples are drawn: determinism depends on nothing but those four.
 
 Integer representation
     Every value is an unsigned 32-bit word carried in a Python ``int`` (pure Python,

@@ -1,7 +1,8 @@
 """Three-component vector helpers on plain tuples, for use inside kernels.
 
 Vectors, normals and RGB colours are ``(float, float, float)`` tuples: Numba keeps them in
-registers, which avoids the per-bounce array allocations that cost 1.5x (PERFORMANCE.md).
+registers, which avoids the per-bounce array allocations that cost 1.5x
+(docs/performance.md, "Facts").
 """
 
 from __future__ import annotations

@@ -91,12 +91,15 @@ def test_no_bump_leaves_the_normal(tmp_path):
     np.testing.assert_allclose(image.pixels.reshape(-1, 3), [[0, 0, 1]] * 64, atol=1e-6)
 
 
-@pytest.mark.parametrize("integrator", ["direct", "path"])
+# Every integrator that shades surfaces goes through the one surface step, so each sees
+# the bump (the irradiance cache ignored it before the step was shared). The plane is
+# alone under a directional light: no indirect light, the cache's records are black.
+@pytest.mark.parametrize("integrator", ["direct", "path", "irradiance_cache"])
 def test_directional_light_sees_the_bumped_cosine(tmp_path, integrator):
     height, _, _ = _ramp(tmp_path)
     light_dir = np.array([0.6, 0.0, -0.8])  # travels down and to +x
     lights = [{"type": "directional", "direction": light_dir.tolist(), "irradiance": 2.0}]
-    depth = {"max_depth": 2} if integrator == "path" else {}
+    depth = {"max_depth": 2} if integrator != "direct" else {}
     flat = luxel.render(_scene({}, lights), spp=1, integrator=integrator, **depth)
     scene = _scene({"bump": str(height), "bump_scale": K}, lights)
     bumped = luxel.render(scene, spp=1, integrator=integrator, **depth)

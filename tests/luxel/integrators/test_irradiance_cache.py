@@ -326,7 +326,7 @@ def test_single_bounce_cache_matches_path_of_three_segments():
 
 
 def test_kernels_stay_valid_python():
-    # NUMBA_DISABLE_JIT=1 (STYLE.md, habit 10) builds the same cache and image.
+    # NUMBA_DISABLE_JIT=1 (the kernels stay valid Python) builds the same cache and image.
     code = (
         "import luxel, numpy as np, sys;"
         "img = luxel.render(luxel.load(), integrator='irradiance_cache', spp=1,"

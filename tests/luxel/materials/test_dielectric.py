@@ -22,7 +22,7 @@ def lobes(m, wo):
     out = []
     for uc in (0.0, 1.0 - 1e-12):
         p = m.params()
-        wi, f, pdf, delta = dielectric_sample(p, tuple(p[0:3]), tuple(wo), uc, 0.5, 0.5)
+        wi, f, pdf, delta = dielectric_sample(p, tuple(wo), uc, 0.5, 0.5)
         assert delta
         out.append((np.array(wi), np.array(f), pdf))
     return out
