@@ -386,4 +386,3 @@ if not numba.config.DISABLE_JIT:
             "pdf", "scene, d", "scene.light_type[light]", "scene, light, d", "0.0",
             _token(scene), only=_role("environment"), prelude=[*_ENV, "    return 0.0"],
         )  # fmt: skip
-
