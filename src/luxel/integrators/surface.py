@@ -39,7 +39,7 @@ from luxel.textures.bump import (
     quad_uv,
     surface_gradient,
 )
-from luxel.textures.image import texture_lookup
+from luxel.textures.texture import texture_eval
 from luxel.util.jit import device
 from luxel.util.vecmath import cross, dot, neg, normalize, to_local
 
@@ -88,7 +88,7 @@ def material_bsdf(scene, mat, u, v):
     for k in range(scene.mat_tex[mat], scene.mat_tex[mat + 1]):
         tex = scene.tex_bind[k, 0]
         off = scene.tex_bind[k, 1]
-        c = texture_lookup(scene.tex_texels, scene.tex_info, tex, u, v)
+        c = texture_eval(scene, tex, u, v)
         if scene.tex_bind[k, 2] == 3:
             params = _set(params, off, c[0])
             params = _set(params, off + 1, c[1])

@@ -128,6 +128,8 @@ class SceneData(NamedTuple):
         step writes the texel over the row's values (``luxel.integrators.surface``).
     tex_texels : (sum of W*H*3,) float32
         All textures' linear RGB texels, concatenated, row 0 = top of the image (v = 1).
+    tex_kind : (X,) int32
+        Texture plugin tag of each texture (``luxel.textures.texture``).
     tex_info : (X, 8) float64
         Per texture: offset into ``tex_texels`` (in floats), width, height, filter
         (0 nearest, 1 bilinear), and the uv mapping su, sv, du, dv (see
@@ -204,6 +206,7 @@ class SceneData(NamedTuple):
     mat_tex: np.ndarray
     tex_bind: np.ndarray
     tex_texels: np.ndarray
+    tex_kind: np.ndarray
     tex_info: np.ndarray
     mat_bump: np.ndarray
     bump_texels: np.ndarray
@@ -276,6 +279,7 @@ def empty_scene_data(*, geom: Geometry | None = None, **fields) -> SceneData:
         mat_tex=np.zeros(2, np.int32),
         tex_bind=np.zeros((0, 3), np.int32),
         tex_texels=np.zeros(3, np.float32),
+        tex_kind=np.zeros(1, np.int32),
         tex_info=np.array([[0, 0, 0, 1, 1, 1, 0, 0]], np.float64),  # empty: black
         mat_bump=np.full(1, -1, np.int32),
         bump_texels=np.zeros(1, np.float32),

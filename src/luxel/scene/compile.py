@@ -18,7 +18,7 @@ from luxel.materials import MATERIALS
 from luxel.scene.model import Scene
 from luxel.shapes.interaction import FLAG_FLIP_NORMALS, FLAG_HAS_NORMALS
 from luxel.shapes.tangents import vertex_tangents
-from luxel.textures import build_texture_table
+from luxel.textures import build_textures
 from luxel.textures.bump import BUMP_NORMAL, build_bump_table
 
 __all__ = ["compile_scene"]
@@ -63,7 +63,7 @@ def compile_scene(scene: Scene) -> SceneData:
             bumps.append(entry.bump)
     if not rows:
         raise LuxelError("the scene defines no materials", file=where)
-    tex_texels, tex_info = build_texture_table(textures)
+    tex_texels, tex_info, tex_kind = build_textures(textures)
     bump_texels, bump_info = build_bump_table(bumps)
 
     # ---- Shapes ----------------------------------------------------------------------
@@ -176,6 +176,7 @@ def compile_scene(scene: Scene) -> SceneData:
         bump_texels=bump_texels,
         bump_info=bump_info,
         tex_info=tex_info,
+        tex_kind=tex_kind,
         camera=scene.camera.params(),
         scene_radius=radius,
         scene_center=center,

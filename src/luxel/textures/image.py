@@ -24,10 +24,11 @@ Lookup convention (the same as OpenGL's ``GL_REPEAT`` with ``GL_LINEAR`` / ``GL_
     section 5; pbrt-v4 ``Image::Bilerp``).
 
 Kernel-side layout (``SceneData.tex_texels`` / ``tex_info``, see
-``luxel.kernel.scene_data``)
+``luxel.kernel.scene_data``; registered as the texture plugin ``"image"``)
     :func:`build_texture_table` concatenates all textures' texels, row 0 = top, as one
-    flat float32 array; ``tex_info[k] = (offset in floats, width, height, filter, su, sv,
-    du, dv)`` (float64; the integers are exact) with filter 0 nearest, 1 bilinear. An
+    flat float32 array; ``tex_info[k]`` is ``LAYOUT``: ``OFFSET`` in floats, ``WIDTH``,
+    ``HEIGHT``, ``FILTER`` (0 nearest, 1 bilinear), ``UV_SCALE`` (su, sv) and
+    ``UV_OFFSET`` (du, dv) (float64; the integers are exact). An
     empty texture list gives a 1-texel black table so kernels always have valid arrays.
     :func:`texture_lookup` (``@device``) evaluates one texture from that table and
     returns an ``(r, g, b)`` tuple.
@@ -51,9 +52,13 @@ from numpy.typing import NDArray
 
 from luxel.errors import LuxelError
 from luxel.io.images import read_image
+from luxel.kernel.registry import Layout, Param
+from luxel.textures.texture import TEX_INFO, register_texture
 from luxel.util.jit import device
 
 __all__ = [
+    "LAYOUT",
+    "TEX_IMAGE",
     "TEX_INFO",
     "FILTER_NEAREST",
     "FILTER_BILINEAR",
@@ -62,8 +67,23 @@ __all__ = [
     "texture_lookup",
 ]
 
-#: Width of one row of ``tex_info``.
-TEX_INFO = 8
+OFFSET = 0
+WIDTH = 1
+HEIGHT = 2
+FILTER = 3
+UV_SCALE = 4
+UV_OFFSET = 6
+LAYOUT = Layout(
+    TEX_INFO,
+    [
+        Param("offset", OFFSET),
+        Param("width", WIDTH),
+        Param("height", HEIGHT),
+        Param("filter", FILTER),
+        Param("uv_scale", UV_SCALE, 2),
+        Param("uv_offset", UV_OFFSET, 2),
+    ],
+)
 #: ``tex_info`` filter codes.
 FILTER_NEAREST = 0
 FILTER_BILINEAR = 1
@@ -160,11 +180,20 @@ def build_texture_table(
     info = np.zeros((len(textures), TEX_INFO), np.float64)
     offset = 0
     for k, t in enumerate(textures):
-        info[k] = (offset, t.width, t.height, _FILTERS[t.filter], *t.uv_scale,
-                   *t.uv_offset)  # fmt: skip
+        info[k], _ = _pack(t, offset)
         offset += t.texels.size
     texels = np.concatenate([t.texels.reshape(-1) for t in textures]).astype(np.float32)
     return texels, info
+
+
+def _pack(t: ImageTexture, offset: int) -> tuple[np.ndarray, np.ndarray]:
+    """Its ``tex_info`` row (texels starting at ``offset``) and its texels."""
+    row = np.zeros(TEX_INFO)
+    row[OFFSET], row[WIDTH], row[HEIGHT] = offset, t.width, t.height
+    row[FILTER] = _FILTERS[t.filter]
+    row[UV_SCALE : UV_SCALE + 2] = t.uv_scale
+    row[UV_OFFSET : UV_OFFSET + 2] = t.uv_offset
+    return row, t.texels
 
 
 @device
@@ -190,16 +219,16 @@ def texture_lookup(tex_texels, tex_info, tex_id, u, v):
     (r, g, b) tuple of float; black for non-finite coordinates or an empty texture.
     """
     row = tex_info[tex_id]
-    offset = int(row[0])
-    width = int(row[1])
-    height = int(row[2])
-    u = row[4] * u + row[6]
-    v = row[5] * v + row[7]
+    offset = int(row[OFFSET])
+    width = int(row[WIDTH])
+    height = int(row[HEIGHT])
+    u = row[UV_SCALE] * u + row[UV_OFFSET]
+    v = row[UV_SCALE + 1] * v + row[UV_OFFSET + 1]
     if width <= 0 or height <= 0 or not (abs(u) < _MAX_COORD and abs(v) < _MAX_COORD):
         return (0.0, 0.0, 0.0)
     x = u * width
     y = v * height  # measured from the bottom edge; row from the top is height-1-j
-    if int(row[3]) == FILTER_NEAREST:
+    if int(row[FILTER]) == FILTER_NEAREST:
         col = int(math.floor(x)) % width
         row = height - 1 - int(math.floor(y)) % height
         r, g, b = _texel(tex_texels, offset, width, row, col)
@@ -230,3 +259,8 @@ def texture_lookup(tex_texels, tex_info, tex_id, u, v):
         w00 * a[1] + w10 * b[1] + w01 * c[1] + w11 * d[1],
         w00 * a[2] + w10 * b[2] + w01 * c[2] + w11 * d[2],
     )
+
+
+TEX_IMAGE = register_texture(
+    "image", ImageTexture, layout=LAYOUT, pack=_pack, eval=texture_lookup, tag=0
+)
