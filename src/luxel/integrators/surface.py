@@ -25,6 +25,7 @@ from luxel.cameras.perspective import WIDTH
 from luxel.integrators.common import shading_frame
 from luxel.kernel.scene_data import MAT_PARAMS
 from luxel.materials import BSDF
+from luxel.textures import bump
 from luxel.textures.bump import (
     BUMP_HEIGHT,
     BUMP_NORMAL,
@@ -129,10 +130,12 @@ def camera_surface_step(scene, shape, p, d, ns, dpdu, dpdv, u, v, prim, b1, b2, 
 @device
 def _bump_map(info, b, u, v):
     """Row ``b`` of ``bump_info``: offset, size, filter, uv scale and the mapped uv."""
-    su = info[b, 6]
-    sv = info[b, 7]
-    return (int(info[b, 0]), int(info[b, 1]), int(info[b, 2]), int(info[b, 4]), su, sv,
-            su * u + info[b, 8], sv * v + info[b, 9])  # fmt: skip
+    su = info[b, bump.UV_SCALE]
+    sv = info[b, bump.UV_SCALE + 1]
+    return (int(info[b, bump.OFFSET]), int(info[b, bump.WIDTH]),
+            int(info[b, bump.HEIGHT]), int(info[b, bump.FILTER]), su, sv,
+            su * u + info[b, bump.UV_OFFSET],
+            sv * v + info[b, bump.UV_OFFSET + 1])  # fmt: skip
 
 
 @device
@@ -178,21 +181,21 @@ def _hit_tangent(tangents, prim, b1, b2, ns, dpdu, dpdv):
 @device(forceinline=False)
 def _bump_surface(texels, info, tangents, b, ns, dpdu, dpdv, u, v, prim, b1, b2):
     off, wid, hgt, filt, su, sv, tu, tv = _bump_map(info, b, u, v)
-    if info[b, 3] == BUMP_NORMAL:
+    if info[b, bump.SOURCE] == BUMP_NORMAL:
         x, y, z = normal_texels_uv(texels, off, wid, hgt, tu, tv)
         t, sign = _hit_tangent(tangents, prim, b1, b2, ns, dpdu, dpdv)
         # The map's scale on x and y (glTF normalTexture.scale); a mirroring uv
         # mapping mirrors them too.
-        k = info[b, 5]
+        k = info[b, bump.SCALE]
         x *= k if su >= 0.0 else -k
         y *= k if sv >= 0.0 else -k
         return perturb_normal(ns, normal_map_gradient(ns, t, sign, x, y, z))
-    if info[b, 3] == BUMP_HEIGHT:
+    if info[b, bump.SOURCE] == BUMP_HEIGHT:
         _, dhdu, dhdv = height_texels_uv(texels, off, wid, hgt, tu, tv, filt)
     else:
         dhdu, dhdv = derivative_texels_uv(texels, off, wid, hgt, tu, tv)
     # The uv mapping scales the derivatives: d/du = su d/dtu (chain rule).
-    k = info[b, 5]
+    k = info[b, bump.SCALE]
     grad = surface_gradient(ns, dpdu, dpdv, k * su * dhdu, k * sv * dhdv)
     return perturb_normal(ns, grad)
 
@@ -221,8 +224,8 @@ def bumped_normal_at_camera_hit(
 @device(forceinline=False)
 def _bump_camera(texels, info, tangents, width, b, p, ns, dpdu, dpdv, u, v, prim, b1,
                  b2, d, rx_o, rx_d, ry_o, ry_d, pixel):  # fmt: skip
-    method = int(info[b, 10])
-    if method == 0 or info[b, 3] != BUMP_HEIGHT:
+    method = int(info[b, bump.METHOD])
+    if method == bump.METHOD_SURFACE or info[b, bump.SOURCE] != BUMP_HEIGHT:
         return _bump_surface(texels, info, tangents, b, ns, dpdu, dpdv, u, v, prim, b1,
                              b2)  # fmt: skip
     dpdx, dpdy, dudx, dudy, dvdx, dvdy = hit_differentials(
@@ -232,7 +235,7 @@ def _bump_camera(texels, info, tangents, width, b, p, ns, dpdu, dpdv, u, v, prim
         return _bump_surface(texels, info, tangents, b, ns, dpdu, dpdv, u, v, prim, b1,
                              b2)  # fmt: skip
     off, wid, hgt, filt, su, sv, tu, tv = _bump_map(info, b, u, v)
-    if method == 1:
+    if method == bump.METHOD_SAMPLES:
         h0, _, _ = height_texels_uv(texels, off, wid, hgt, tu, tv, filt)
         hx, _, _ = height_texels_uv(
             texels, off, wid, hgt, tu + su * dudx, tv + sv * dvdx, filt
@@ -249,7 +252,7 @@ def _bump_camera(texels, info, tangents, width, b, p, ns, dpdu, dpdv, u, v, prim
         h10, _, _ = height_texels_uv(texels, off, wid, hgt, q[2], q[3], filt)
         h01, _, _ = height_texels_uv(texels, off, wid, hgt, q[4], q[5], filt)
         h11, _, _ = height_texels_uv(texels, off, wid, hgt, q[6], q[7], filt)
-        mode = QUAD_FINE if method == 2 else QUAD_COARSE
+        mode = QUAD_FINE if method == bump.METHOD_QUAD_FINE else QUAD_COARSE
         beta_s, beta_t = quad_derivatives(h00, h10, h01, h11, q[8], q[9], mode)
-    k = info[b, 5]
+    k = info[b, bump.SCALE]
     return perturb_normal(ns, surface_gradient(ns, dpdx, dpdy, k * beta_s, k * beta_t))

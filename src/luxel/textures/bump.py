@@ -68,6 +68,7 @@ __all__ = [
     "BUMP_HEIGHT",
     "BUMP_DERIVATIVE",
     "BUMP_METHODS",
+    "BUMP_INFO",
     "QUAD_FINE",
     "QUAD_COARSE",
     "quad_derivatives",
@@ -84,17 +85,29 @@ __all__ = [
 #: Reconstruction of a height texture for :func:`height_uv`.
 HEIGHT_BILINEAR = 0
 HEIGHT_BICUBIC = 1
-#: What a bump map holds (``SceneData.bump_info`` column 3).
+#: What a bump map holds (``SceneData.bump_info[b, SOURCE]``).
 BUMP_HEIGHT = 0
 BUMP_DERIVATIVE = 1
 BUMP_NORMAL = 2
-#: How a height map's derivatives are taken at camera hits (``bump_info`` column 10):
+#: How a height map's derivatives are taken at camera hits (``bump_info[b, METHOD]``):
 #: along the surface's parameters (exact derivatives of the reconstruction, every hit),
 #: or in screen space from the ray differentials, by extra texture samples one pixel
 #: away (the seed's alleviation) or over an emulated 2x2 quad (the seed's first method).
-BUMP_METHODS = {"surface": 0, "samples": 1, "quad_fine": 2, "quad_coarse": 3}
-#: Columns of ``SceneData.bump_info``.
+METHOD_SURFACE, METHOD_SAMPLES, METHOD_QUAD_FINE, METHOD_QUAD_COARSE = 0, 1, 2, 3
+BUMP_METHODS = {
+    "surface": METHOD_SURFACE,
+    "samples": METHOD_SAMPLES,
+    "quad_fine": METHOD_QUAD_FINE,
+    "quad_coarse": METHOD_QUAD_COARSE,
+}
+#: Columns of ``SceneData.bump_info``, and what each holds (by name, for the kernels):
+#: texels' offset in ``bump_texels`` (floats), width, height, source (``BUMP_*``),
+#: filter (``HEIGHT_*``), scale, the uv mapping (su, sv, du, dv), method at camera hits.
 BUMP_INFO = 11
+OFFSET, WIDTH, HEIGHT, SOURCE, FILTER, SCALE = 0, 1, 2, 3, 4, 5
+UV_SCALE = 6  # su, sv
+UV_OFFSET = 8  # du, dv
+METHOD = 10
 
 # |det| below this (relative to |sigma_s| |sigma_t|) is a degenerate frame: no bump.
 _DEGENERATE = 1e-12
@@ -463,8 +476,11 @@ def build_bump_table(maps: list[BumpMap]) -> tuple[np.ndarray, np.ndarray]:
     chunks, offset = [], 0
     for k, m in enumerate(maps):
         h, w = m.texels.shape[:2]
-        info[k] = (offset, w, h, m.source, 1 if m.filter == "bicubic" else 0, m.scale,
-                   *m.uv_scale, *m.uv_offset, BUMP_METHODS[m.method])  # fmt: skip
+        info[k, [OFFSET, WIDTH, HEIGHT, SOURCE, SCALE]] = offset, w, h, m.source, m.scale
+        info[k, FILTER] = HEIGHT_BICUBIC if m.filter == "bicubic" else HEIGHT_BILINEAR
+        info[k, UV_SCALE : UV_SCALE + 2] = m.uv_scale
+        info[k, UV_OFFSET : UV_OFFSET + 2] = m.uv_offset
+        info[k, METHOD] = BUMP_METHODS[m.method]
         chunks.append(m.texels.ravel())
         offset += m.texels.size
     return np.concatenate(chunks).astype(np.float32), info
