@@ -1,92 +1,20 @@
-"""The ``luxel`` command: outputs, options, and one-line errors that touch nothing."""
+"""The ``luxel`` command's routing and error handling: every subcommand from one table,
+one-line errors that touch nothing and name the subcommand they came from, and a
+subcommand that imports only its own module.
+
+The subcommands' own tests are in tests/luxel/commands/test_<name>.py."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
+from pathlib import Path
 
-import numpy as np
 import pytest
 
-from luxel.cli import main
-from luxel.io.images import read_image
-
-
-def test_render_default_scene_writes_png_and_exr(tmp_path, capsys):
-    out = tmp_path / "box.png"
-    assert (
-        main(["render", "-o", str(out), "--spp", "2", "--resolution", "16x12", "--quiet"])
-        == 0
-    )
-    png = read_image(out)
-    exr = read_image(out.with_suffix(".exr"))
-    assert png.shape == (12, 16, 3) and exr.shape == (12, 16, 3)
-    assert exr.max() > 0.0
-
-
-def test_exr_only_and_overrides(tmp_path):
-    out = tmp_path / "ao.exr"
-    assert (
-        main(
-            [
-                "render",
-                "-o",
-                str(out),
-                "--spp",
-                "1",
-                "--resolution",
-                "8x8",
-                "--integrator",
-                "ao",
-                "--option",
-                "samples=4",
-                "--option",
-                "sampling=stratified",
-                "--seed",
-                "3",
-                "--threads",
-                "1",
-                "-q",
-            ]
-        )
-        == 0
-    )
-    img = read_image(out)
-    assert 0.0 < img.max() <= 1.0
-    assert not out.with_suffix(".png").exists()
-
-
-def test_pixel_prints_its_value(capsys):
-    assert (
-        main(["render", "--pixel", "8,8", "--resolution", "16x16", "--spp", "4", "-q"])
-        == 0
-    )
-    line = capsys.readouterr().out.strip()
-    assert line.startswith("pixel 8,8:")
-    values = [float(v) for v in line.split(":")[1].split()]
-    assert len(values) == 3 and min(values) >= 0.0
-
-
-def test_time_limit_renders_at_least_one_sample(tmp_path):
-    out = tmp_path / "t.exr"
-    assert (
-        main(
-            [
-                "render",
-                "-o",
-                str(out),
-                "--resolution",
-                "8x8",
-                "--time-limit",
-                "0.2",
-                "--spp",
-                "100000",
-                "-q",
-            ]
-        )
-        == 0
-    )
-    assert np.isfinite(read_image(out)).all()
+import luxel
+from luxel.cli import COMMANDS, command_module, main
 
 
 @pytest.mark.parametrize(
@@ -133,83 +61,93 @@ def test_malformed_scene_from_a_subprocess_has_no_traceback(tmp_path):
     assert not any(tmp_path.glob("*.png"))
 
 
-def test_help_explains_every_option(capsys):
-    with pytest.raises(SystemExit) as info:
-        main(["render", "--help"])
-    assert info.value.code == 0
-    text = capsys.readouterr().out
-    for option in (
-        "--output",
-        "--spp",
-        "--integrator",
-        "--max-depth",
-        "--resolution",
-        "--seed",
-        "--threads",
-        "--crop",
-        "--pixel",
-        "--time-limit",
-        "--sampler",
-        "--exposure",
-        "--option",
-        "--no-exr",
-        "--quiet",
-        "--define",
-        "--cache-file",
-        "--diagnostics",
-    ):
-        assert option in text
-
-
-def test_info_prints_the_scene(capsys):
-    assert main(["info"]) == 0
-    text = capsys.readouterr().out
-    assert "triangles" in text and "36" in text and "light" in text
-
-
-def test_ui_bench_is_a_subcommand_with_its_own_help(capsys):
-    assert main(["ui-bench", "--list"]) == 0
-    listed = capsys.readouterr().out
-    assert "button" in listed and "abutting" in listed
+def test_every_subcommand_is_a_module_with_add_parser_and_run(capsys):
+    for name in COMMANDS:
+        module = command_module(name)
+        assert callable(module.add_parser) and callable(module.run), name
     with pytest.raises(SystemExit) as done:
-        main(["ui-bench", "--help"])
+        main(["--help"])
     assert done.value.code == 0
-    helptext = capsys.readouterr().out
-    for option in ("--output", "--widths", "--shapes", "--ssaa", "--no-cairo", "--zoom"):
-        assert option in helptext
+    text = capsys.readouterr().out
+    for name in COMMANDS:
+        assert f"    {name} " in text  # listed with its one-line help
+
+
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        ([], "required: command"),
+        (["rendr"], "invalid choice: 'rendr' (choose from 'render', 'info', 'bake', "),
+        (["--bogus"], "required: command"),
+    ],
+)
+def test_no_or_unknown_subcommand_is_one_line(capsys, args, fragment):
     with pytest.raises(SystemExit) as done:
-        main(["ui-bench", "--bogus"])
+        main(args)
     assert done.value.code == 2
-
-
-def test_cache_file_needs_an_integrator_with_a_pre_pass(tmp_path, capsys):
-    cache = tmp_path / "records.npz"
-    out = tmp_path / "out.png"
-    code = main(["render", "--resolution", "8x8", "--spp", "1", "-q", "--no-exr",
-                 "--cache-file", str(cache), "-o", str(out)])  # fmt: skip
-    assert code == 2
     err = capsys.readouterr().err.strip()
-    assert err.count("\n") == 0 and "keeps no cache" in err
-    assert not out.exists() and not cache.exists()
+    assert fragment in err and len(err.splitlines()) == 1
+    assert "--help" not in err  # there is no subcommand to point at
 
 
-def test_diagnostics_overlay_of_the_irradiance_cache(tmp_path, capsys):
-    from PIL import Image
+@pytest.mark.parametrize(
+    "args, command",
+    [
+        # Found after parsing, by the subcommand.
+        (["render", "--resolution", "8x8", "--diagnostics", "d.png"], "render"),
+        (
+            [
+                "render",
+                "--integrator",
+                "irradiance_cache",
+                "--resolution",
+                "8x8",
+                "--diagnostics",
+                "d.exr",
+            ],
+            "render",
+        ),  # fmt: skip
+        (["view", "--sync"], "view"),
+        # Found by argparse.
+        (["render", "--spp", "0"], "render"),
+        (["info", "a.toml", "b.toml"], "info"),
+        (["render", "--bogus"], "render"),
+        (["ui-bench", "--zoom", "big"], "ui-bench"),
+        (["bake"], "bake"),
+        (["validate", "--width", "0"], "validate"),
+    ],
+)
+def test_usage_errors_name_the_subcommand_they_came_from(
+    tmp_path, monkeypatch, capsys, args, command
+):
+    # 'render --diagnostics' used to point at 'luxel view --help'.
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as done:
+        raise SystemExit(main(args))
+    assert done.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("luxel: error: ")
+    assert err.endswith(f"(see 'luxel {command} --help')")
+    assert not list(tmp_path.iterdir())
 
-    out, diag = tmp_path / "out.png", tmp_path / "records.png"
-    code = main(["render", "--integrator", "irradiance_cache", "--resolution", "24x16",
-                 "--spp", "1", "-q", "--no-exr", "--option", "m=4", "--option", "n=8",
-                 "--option", "prepass=4", "--diagnostics", str(diag), "-o",
-                 str(out)])  # fmt: skip
-    assert code == 0
-    with Image.open(diag) as im:
-        assert im.size == (24, 16)
-        pixels = np.asarray(im.convert("RGB"))
-    # Record dots are pure white; most pixels are image + heat map.
-    white = np.all(pixels == 255, axis=2)
-    assert 0 < white.sum() < white.size
-    # Only the irradiance cache has records to show.
-    code = main(["render", "--resolution", "8x8", "--spp", "1", "-q", "--no-exr",
-                 "--diagnostics", str(tmp_path / "d.png"), "-o",
-                 str(tmp_path / "o.png")])  # fmt: skip
-    assert code == 2 and "irradiance_cache" in capsys.readouterr().err
+
+def test_a_subcommand_imports_only_its_own_module():
+    # What 'luxel render' parses with: no other subcommand's module, nor what they
+    # import (the raster pipeline, the research harnesses), is loaded for it.
+    src = str(Path(luxel.__file__).resolve().parents[1])  # this luxel, not an install
+    code = (
+        "import sys; from luxel.cli import _build_parser; "
+        "_build_parser(['render']).parse_args(['render', '--spp', '2']); "
+        "print(' '.join(sorted(m for m in sys.modules if m.startswith('luxel.'))))"
+    )
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([src, os.environ.get("PYTHONPATH", "")]),
+    }
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env=env, check=True)  # fmt: skip
+    loaded = set(run.stdout.split())
+    commands = {m for m in loaded if m.startswith("luxel.commands.")}
+    assert commands == {"luxel.commands.argtypes", "luxel.commands.common",
+                        "luxel.commands.render"}  # fmt: skip
+    assert not {m for m in loaded if m.startswith(("luxel.tools", "luxel.raster"))}

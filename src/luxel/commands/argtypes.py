@@ -6,8 +6,19 @@ from __future__ import annotations
 
 import argparse
 import math
+from typing import Any
 
-__all__ = ["int_pair", "resolution", "positive_int", "positive_float", "finite_float"]
+__all__ = [
+    "crop",
+    "define",
+    "finite_float",
+    "int_pair",
+    "option",
+    "pixel",
+    "positive_float",
+    "positive_int",
+    "resolution",
+]
 
 
 def int_pair(text: str, sep: str, what: str) -> tuple[int, int]:
@@ -56,3 +67,43 @@ def finite_float(text: str) -> float:
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
     return value
+
+
+def crop(text: str) -> tuple[int, int, int, int]:
+    """``"x0,y0,x1,y1"``: a pixel window (checked against the image by the renderer)."""
+    try:
+        x0, y0, x1, y1 = (int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected x0,y0,x1,y1, got {text!r}") from None
+    return x0, y0, x1, y1
+
+
+def pixel(text: str) -> tuple[int, int]:
+    """``"x,y"``: one pixel."""
+    return int_pair(text, ",", "x,y")
+
+
+def option(text: str) -> tuple[str, Any]:
+    """``"KEY=VALUE"``: VALUE as an int, a float or a bool when it reads as one, else
+    the text (the integrator checks the key and the value)."""
+    if "=" not in text:
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
+    key, raw = text.split("=", 1)
+    value: Any = raw
+    for conv in (int, float):
+        try:
+            value = conv(raw)
+            break
+        except ValueError:
+            pass
+    if raw.lower() in ("true", "false"):
+        value = raw.lower() == "true"
+    return key.strip(), value
+
+
+def define(text: str) -> tuple[str, str]:
+    """``"NAME=VALUE"``: a scene parameter, both sides stripped."""
+    if "=" not in text:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+    name, value = text.split("=", 1)
+    return name.strip(), value.strip()

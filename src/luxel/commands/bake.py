@@ -38,9 +38,9 @@ def _size(text: str) -> tuple[float, float]:
     return w, h
 
 
-def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """The ``bake`` subcommand's parser."""
-    b = sub.add_parser(
+    b = subparsers.add_parser(
         "bake",
         help="bake a derivative map and/or a normal map from a height map",
         description="Read HEIGHT (plain data, not sRGB; grey or the mean of RGB) and "

@@ -18,11 +18,11 @@ from luxel.textures.bump import BUMP_METHODS
 __all__ = ["add_parser", "run"]
 
 
-def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """The ``raster`` subcommand's parser."""
     from luxel.raster.renderer import OUTPUTS
 
-    r = sub.add_parser(
+    r = subparsers.add_parser(
         "raster",
         help="draw a scene in real time with OpenGL (headless EGL)",
         description="Draw SCENE (luxel .toml, pbrt-v4 or Mitsuba 3; none = the bundled "

@@ -47,7 +47,6 @@ Options (:func:`compare`)
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import time
@@ -71,8 +70,6 @@ __all__ = [
     "compare",
     "reference_normals",
     "displaced_mesh",
-    "add_parser",
-    "run",
 ]
 
 #: Height maps: name -> path under the assets folder.
@@ -755,121 +752,3 @@ def markdown(report: dict[str, Any]) -> str:
         "map (black 0, red, yellow, white 10 degrees or more; grey: not compared).",
     ]
     return "\n".join(lines) + "\n"
-
-
-# ---- Command line ----------------------------------------------------------------------
-
-
-def _names(table: dict[str, Any]) -> Any:
-    def parse(text: str) -> list[str]:
-        names = [t.strip() for t in text.split(",") if t.strip()]
-        for n in names:
-            if n not in table:
-                raise argparse.ArgumentTypeError(
-                    f"unknown name {n!r} (use {', '.join(table)})"
-                )
-        return names
-
-    return parse
-
-
-def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    """The ``compare-bump`` subcommand's parser."""
-    from luxel.commands.argtypes import positive_int, resolution
-
-    c = sub.add_parser(
-        "compare-bump",
-        help="compare every bump method against the true displaced surface",
-        description="Render height maps from ../shared/assets on a plane and a sphere "
-        "with every bump method in the raster pipeline and the path tracer, at three "
-        "viewing distances, and measure normal error against the displaced surface, "
-        "shaded-image error, time and memory. Writes DIR/report.json, DIR/report.md "
-        "and DIR/grid-*.png. See docs/derivative-maps.md.",
-    )
-    c.add_argument(
-        "-o",
-        "--output",
-        required=True,
-        metavar="DIR",
-        help="folder for report.json, report.md and the PNG grids",
-    )
-    c.add_argument(
-        "--heights",
-        type=_names(HEIGHTS),
-        default=None,
-        metavar="A,B",
-        help=f"height maps (default all: {', '.join(HEIGHTS)})",
-    )
-    c.add_argument(
-        "--surfaces",
-        type=_names(SURFACES),
-        default=None,
-        metavar="A,B",
-        help=f"surfaces (default all: {', '.join(SURFACES)})",
-    )
-    c.add_argument(
-        "--methods",
-        type=_names(METHODS),
-        default=None,
-        metavar="A,B",
-        help=f"methods (default all: {', '.join(METHODS)})",
-    )
-    c.add_argument(
-        "--distances",
-        type=_names(DISTANCES),
-        default=None,
-        metavar="A,B",
-        help=f"viewing distances (default all: {', '.join(DISTANCES)})",
-    )
-    c.add_argument(
-        "--resolution",
-        type=resolution,
-        default=(256, 192),
-        metavar="WxH",
-        help="image size (default 256x192)",
-    )
-    c.add_argument(
-        "--frames",
-        type=positive_int,
-        default=5,
-        metavar="N",
-        help="raster frames per timing; median of frames 2..N (default 5)",
-    )
-    c.add_argument(
-        "--spp",
-        type=positive_int,
-        default=4,
-        metavar="N",
-        help="path-tracer samples per pixel of the timed direct render (default 4)",
-    )
-    c.add_argument(
-        "--assets",
-        default=None,
-        metavar="DIR",
-        help="folder holding the height maps (default ../shared/assets)",
-    )
-    c.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
-    return c
-
-
-def run(args: argparse.Namespace) -> int:
-    """Run ``luxel compare-bump``; errors are LuxelErrors for the CLI to report."""
-    import sys
-
-    report = compare(
-        args.output,
-        heights=args.heights,
-        surfaces=args.surfaces,
-        methods=args.methods,
-        distances=args.distances,
-        resolution=args.resolution,
-        frames=args.frames,
-        spp=args.spp,
-        assets=args.assets,
-        progress=None if args.quiet else (lambda m: print(m, file=sys.stderr)),
-    )
-    print(
-        f"wrote {Path(args.output) / 'report.md'} ({len(report['rows'])} rows, "
-        f"{report['seconds']:.0f} s)"
-    )
-    return 0

@@ -36,11 +36,9 @@ seed's before/after: the check-box widget without and with feathering).
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import platform
-import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -63,8 +61,8 @@ from luxel.ui.reference import (
 __all__ = [
     "SUITE",
     "BenchShape",
+    "benchmark",
     "draw_alpha",
-    "main",
     "measure",
     "methods",
     "polygon_shape",
@@ -494,112 +492,61 @@ def _machine() -> str:
     )
 
 
-# ---- the command -----------------------------------------------------------------------
+# ---- the benchmark ---------------------------------------------------------------------
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="luxel ui-bench",
-        description="Measure the UI's anti-aliasing (no AA, feathering outward and "
-        "centered, supersampling, cairo) against the exact coverage of each shape, "
-        "and write report.json, report.md, grid.png and checkbox.png.",
-    )
-    p.add_argument(
-        "-o",
-        "--output",
-        type=Path,
-        default=Path("ui-bench"),
-        metavar="DIR",
-        help="folder for the reports and images (created; default: ui-bench)",
-    )
-    p.add_argument(
-        "--widths",
-        default="0.5,1,1.5",
-        metavar="W,W,...",
-        help="feather widths in pixels to measure, comma separated (default: 0.5,1,1.5)",
-    )
-    p.add_argument(
-        "--shapes",
-        default=None,
-        metavar="NAME,...",
-        help="only these shapes of the suite, comma separated (see --list)",
-    )
-    p.add_argument(
-        "--list", action="store_true", help="print the suite's shapes and exit"
-    )
-    p.add_argument(
-        "--reference-samples",
-        type=int,
-        default=16,
-        metavar="N",
-        help="reference samples per pixel axis: N x N per pixel (default: 16)",
-    )
-    p.add_argument(
-        "--ssaa",
-        type=int,
-        default=4,
-        metavar="N",
-        help="also measure N x N supersampling without feathering; "
-        "0 or 1 leaves it out (default: 4)",
-    )
-    p.add_argument(
-        "--no-cairo",
-        action="store_true",
-        help="leave cairo out even when pycairo or cairocffi is installed",
-    )
-    p.add_argument(
-        "--zoom",
-        type=int,
-        default=8,
-        help="magnification of grid.png and checkbox.png, nearest-neighbour "
-        "(default: 8, i.e. 800 %%)",
-    )
-    return p
+def benchmark(
+    out: Path,
+    shapes: Sequence[BenchShape] = SUITE,
+    widths: Sequence[float] = (0.5, 1.0, 1.5),
+    *,
+    ssaa: int = 4,
+    cairo: bool = True,
+    reference_samples: int = 16,
+    zoom: int = 8,
+    command: str = "luxel ui-bench",
+) -> dict:
+    """Measure every method on ``shapes`` and write the outputs into ``out``.
 
+    Parameters
+    ----------
+    out
+        Folder for ``report.json``, ``report.md``, ``grid.png`` and ``checkbox.png``
+        (created).
+    shapes
+        The shapes to measure (default: the whole suite).
+    widths
+        Feather widths in pixels, for both feathering modes.
+    ssaa
+        Also measure ``ssaa x ssaa`` supersampling; 0 or 1 leaves it out.
+    cairo
+        Measure cairo too when it imports.
+    reference_samples
+        Reference samples per pixel axis.
+    zoom
+        Magnification of the PNGs (nearest-neighbour).
+    command
+        How the report names the command that ran it.
 
-def main(argv: list[str] | None = None, *, prog: str = "luxel ui-bench") -> int:
-    """Run the benchmark; returns the exit status.
-
-    ``argv`` defaults to ``sys.argv[1:]``; ``prog`` is how the report names the
-    command that ran it.
+    Returns
+    -------
+    dict
+        What ``report.json`` holds (``seconds``: the measurement's time).
     """
-    from rich.console import Console
-
-    console = Console()
-    argv = sys.argv[1:] if argv is None else list(argv)
-    args = _parser().parse_args(argv)
-    if args.list:
-        for s in SUITE:
-            console.print(
-                f"{s.name}\t{s.size[0]}x{s.size[1]}\t"
-                f"{'convex' if s.convex else 'not convex'}"
-            )
-        return 0
-    shapes = SUITE
-    if args.shapes:
-        wanted = [n.strip() for n in args.shapes.split(",")]
-        unknown = [n for n in wanted if n not in {s.name for s in SUITE}]
-        if unknown:
-            console.print(f"[red]unknown shape(s): {', '.join(unknown)} (see --list)")
-            return 2
-        shapes = tuple(s for s in SUITE if s.name in wanted)
-    widths = [float(w) for w in args.widths.split(",") if w.strip()]
-    names = methods(widths, ssaa=args.ssaa, cairo=not args.no_cairo)
+    names = methods(widths, ssaa=ssaa, cairo=cairo)
     start = time.perf_counter()
-    results, images = run(shapes, names, reference_samples=args.reference_samples)
+    results, images = run(shapes, names, reference_samples=reference_samples)
     seconds = time.perf_counter() - start
     summaries = _summaries(shapes, results, names)
-    command = " ".join([prog, *argv])
     machine = _machine()
-    out: Path = args.output
     out.mkdir(parents=True, exist_ok=True)
-    cairo = _import_cairo() if "cairo" in names else None
+    peer = _import_cairo() if "cairo" in names else None
     report = {
-        "command": command.strip(),
+        "command": command,
         "machine": machine,
         "seconds": seconds,
-        "reference_samples": args.reference_samples,
-        "cairo": None if cairo is None else _cairo_versions(cairo),
+        "reference_samples": reference_samples,
+        "cairo": None if peer is None else _cairo_versions(peer),
         "methods": names,
         "shapes": {
             s.name: {"size": list(s.size), "convex": s.convex, "subpixel": s.subpixel}
@@ -610,21 +557,11 @@ def main(argv: list[str] | None = None, *, prog: str = "luxel ui-bench") -> int:
     }
     (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
     (out / "report.md").write_text(
-        _markdown(
-            shapes, results, names, summaries, command.strip(), machine, report["cairo"]
-        )
+        _markdown(shapes, results, names, summaries, command, machine, report["cairo"])
     )
     columns = ["reference"] + [
         m for m in ("none", "outward 1", "centered 1", "cairo") if m in names
     ]
-    _grid_png(out / "grid.png", shapes, images, columns, args.zoom)
-    _checkbox_png(out / "checkbox.png", args.zoom)
-    console.print((out / "report.md").read_text(), markup=False, highlight=False)
-    console.print(
-        f"wrote {out}/report.json, report.md, grid.png, checkbox.png ({seconds:.1f} s)"
-    )
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main(prog="python -m luxel.tools.ui_bench"))
+    _grid_png(out / "grid.png", shapes, images, columns, zoom)
+    _checkbox_png(out / "checkbox.png", zoom)
+    return report

@@ -1,0 +1,549 @@
+"""``luxel render``: render a scene to a PNG and/or EXR, locally or on a Dask cluster.
+
+Options given here override what the scene file says. A render can write checkpoints
+and be resumed from one; ``render --resume FILE`` alone continues with the command line
+stored in FILE (:func:`resumed_argv`, applied by :mod:`luxel.cli` before parsing).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from luxel.commands.argtypes import (
+    crop,
+    define,
+    option,
+    pixel,
+    positive_float,
+    positive_int,
+    resolution,
+)
+from luxel.commands.common import usage_error
+
+__all__ = ["add_parser", "resumed_argv", "run"]
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """The ``render`` subcommand's parser."""
+    from luxel.integrators import INTEGRATORS
+    from luxel.samplers import SAMPLERS
+
+    r = subparsers.add_parser(
+        "render",
+        help="render a scene to an image",
+        description="Render SCENE (a luxel .toml, pbrt-v4 .pbrt or Mitsuba 3 .xml "
+        "file; none = the bundled Cornell box). Options given here override what the "
+        "scene file says, the same way for every format.",
+    )
+    r.add_argument(
+        "scene",
+        nargs="?",
+        default=None,
+        help="scene file (.toml, .pbrt or .xml); omit for the default Cornell box",
+    )
+    r.add_argument(
+        "-o",
+        "--output",
+        default=None,
+        help="output image; the extension picks the format (.png sRGB 8-bit, "
+        ".exr linear float32). A .png also gets an .exr beside it unless "
+        "--no-exr. Default: the file the scene names (pbrt's Film filename), else "
+        "SCENE_NAME.png in the current directory",
+    )
+    r.add_argument(
+        "--spp",
+        type=positive_int,
+        default=None,
+        help="samples per pixel; default: the scene's (with --time-limit: the most "
+        "to take, default unlimited)",
+    )
+    r.add_argument(
+        "--integrator",
+        choices=sorted(INTEGRATORS),
+        default=None,
+        help="integrator; default: the scene's",
+    )
+    r.add_argument(
+        "--max-depth",
+        type=int,
+        default=None,
+        help="longest path in segments for path/randomwalk (1 = emitters "
+        "only, 2 = direct light, -1 = unlimited)",
+    )
+    r.add_argument(
+        "--sampler",
+        choices=sorted(SAMPLERS),
+        default=None,
+        help="sample generator; default: the scene's",
+    )
+    r.add_argument(
+        "--resolution",
+        type=resolution,
+        default=None,
+        metavar="WxH",
+        help="image size, e.g. 512x512; default: the scene's",
+    )
+    r.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="random seed; the same seed gives the same image bit for bit, "
+        "whatever the thread count",
+    )
+    r.add_argument(
+        "--threads",
+        type=positive_int,
+        default=None,
+        help="worker threads; default: all cores",
+    )
+    r.add_argument(
+        "--crop",
+        type=crop,
+        default=None,
+        metavar="x0,y0,x1,y1",
+        help="render only this pixel window (x1, y1 exclusive)",
+    )
+    r.add_argument(
+        "--pixel",
+        type=pixel,
+        default=None,
+        metavar="x,y",
+        help="render one pixel and print its value (for debugging)",
+    )
+    r.add_argument(
+        "--time-limit",
+        type=positive_float,
+        default=None,
+        metavar="SECONDS",
+        help="render progressively until this many seconds are spent",
+    )
+    r.add_argument(
+        "--checkpoint",
+        default=None,
+        metavar="FILE",
+        help="write the film's sums to FILE (atomically) every --checkpoint-interval "
+        "seconds, at the end and on Ctrl-C, so a killed render can be resumed",
+    )
+    r.add_argument(
+        "--checkpoint-interval",
+        type=positive_float,
+        default=60.0,
+        metavar="SECONDS",
+        help="seconds between checkpoints (default 60)",
+    )
+    r.add_argument(
+        "--resume",
+        default=None,
+        metavar="FILE",
+        help="continue the render a checkpoint holds; alone ('luxel render --resume "
+        "FILE'), with the command line stored in it; with other options, they must "
+        "describe the same render. The image is bitwise the uninterrupted one",
+    )
+    r.add_argument(
+        "--pass-spp",
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="samples per pixel of one pass (default 8): each pass is summed from "
+        "zero and the passes are added in order, on one machine and on a cluster "
+        "alike, so it is part of what defines the image bit for bit (and of a "
+        "checkpoint). Larger passes send less data per sample to a cluster's client",
+    )
+    r.add_argument(
+        "--workers",
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="render on a local Dask cluster of N worker processes, each using "
+        "--threads threads (default: the cores / N); the image is bitwise the "
+        "single-process one. Needs pip install 'luxel[distributed]'",
+    )
+    r.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="render on an existing Dask cluster, e.g. tcp://host:8786 (start it with "
+        "'dask scheduler' and 'dask worker ADDRESS --nthreads 1' on each machine; "
+        "see docs/distributed.md). Same image as on one machine",
+    )
+    r.add_argument(
+        "--tiles",
+        type=positive_int,
+        default=1,
+        metavar="N",
+        help="with --workers/--scheduler: split every pass into N bands of rows, for "
+        "more tasks than passes on large images (the image does not change)",
+    )
+    r.add_argument(
+        "--preview",
+        default=None,
+        metavar="FILE.png",
+        help="rewrite this PNG (atomically) with the image so far as passes are "
+        "merged, at most once a second, and at the end",
+    )
+    r.add_argument(
+        "--cache-file",
+        default=None,
+        metavar="FILE",
+        help="for integrators with a pre-pass (irradiance_cache): reuse what it built "
+        "from FILE when FILE matches the scene and settings, else build it and save "
+        "it there",
+    )
+    r.add_argument(
+        "--diagnostics",
+        default=None,
+        metavar="PNG",
+        help="irradiance_cache: also write the image overlaid with the records' "
+        "positions (white dots) and a blue-to-red heat map of their radii",
+    )
+    r.add_argument(
+        "--exposure",
+        type=float,
+        default=None,
+        help="exposure in stops applied to PNG output; default: the scene's",
+    )
+    r.add_argument(
+        "--option",
+        type=option,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="integrator option, repeatable (e.g. --option sampling=uniform "
+        "for ao); see the integrator's documentation",
+    )
+    r.add_argument(
+        "-D",
+        "--define",
+        type=define,
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="set a Mitsuba scene parameter (<default name=...>), repeatable, "
+        "e.g. -D spp=64 -D resx=256",
+    )
+    r.add_argument(
+        "--no-exr",
+        action="store_true",
+        help="with a .png output, do not write the .exr beside it",
+    )
+    r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    return r
+
+
+def _without_resume(argv: list[str]) -> list[str]:
+    """``argv`` less ``--resume FILE``: the command line a checkpoint stores."""
+    out, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+        elif a == "--resume":
+            skip = True
+        elif not a.startswith("--resume="):
+            out.append(a)
+    return out
+
+
+def resumed_argv(argv: list[str]) -> list[str]:
+    """``render --resume F`` alone continues with the command line stored in F.
+
+    Parameters
+    ----------
+    argv
+        The command line after ``luxel``, starting with ``render``.
+
+    Returns
+    -------
+    list of str
+        ``argv`` itself, or, for ``--resume F`` alone (``-q`` allowed), the stored
+        command line with ``--resume F`` (and ``-q``) added, to be parsed like a typed
+        one.
+    """
+    from luxel.errors import LuxelError
+
+    rest = [a for a in argv[1:] if a not in ("-q", "--quiet")]
+    if len(rest) == 2 and rest[0] == "--resume":
+        from luxel.rendering.checkpoint import load_checkpoint
+
+        stored = load_checkpoint(rest[1]).argv
+        if not stored or stored[:1] != ["render"]:
+            raise LuxelError("checkpoint holds no command line to resume", file=rest[1])
+        quiet = [a for a in argv[1:] if a in ("-q", "--quiet")]
+        return stored + quiet + ["--resume", rest[1]]
+    return argv
+
+
+# Whether to say "compiling kernels". Numba has no public way to ask whether a
+# function's compiled code is in its disk cache, and the names of its cache files are
+# its own business; so the CLI keeps its own record: a marker file per integrator,
+# written once a render with it has run (its kernels compiled and cached). It sits in
+# luxel's kernel cache folder, which is named by the digest of luxel's source
+# (luxel.util.jit), so an edit that makes Numba compile afresh also finds no marker.
+# A marker can be missing while the kernels are cached (the viewer or the API compiled
+# them), so without one the note waits a moment (_CompileNote) and is said only if the
+# render has shown nothing by then: a warm start, or a bad option found before any
+# compiling, stays quiet. Timing alone cannot tell a compile from a slow first pass,
+# which would repeat the note on every large render; the marker makes it once.
+
+
+def _marker(integrator: str) -> Path:
+    from luxel.util.jit import cache_dir
+
+    return Path(cache_dir()) / "luxel-cli" / f"{integrator}.compiled"
+
+
+def _kernels_compiled(integrator: str) -> bool:
+    """Whether a render with ``integrator`` has run since luxel's source last changed."""
+    from luxel.integrators import INTEGRATORS
+
+    if integrator not in INTEGRATORS:
+        return True  # render() reports the unknown name
+    return _marker(integrator).is_file()
+
+
+class _CompileNote:
+    """Prints the compiling note after ``grace`` seconds unless cancelled first."""
+
+    def __init__(self, console: Any, grace: float = 2.0) -> None:
+        import threading
+
+        self._console = console
+        self._lock = threading.Lock()
+        self._cancelled = False
+        self._timer = threading.Timer(grace, self._say)
+        self._timer.daemon = True
+        self._timer.start()
+
+    def _say(self) -> None:
+        with self._lock:  # not once the progress bar, an error or the end has come
+            if not self._cancelled:
+                self._console.print(
+                    "[yellow]Compiling kernels (first run only; takes about a minute)"
+                    "...[/]"
+                )
+
+    def cancel(self) -> None:
+        with self._lock:
+            self._cancelled = True
+        self._timer.cancel()
+
+
+def _mark_kernels_compiled(integrator: str) -> None:
+    path = _marker(integrator)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.touch()
+    except OSError:
+        pass  # a read-only cache folder: the message shows again, nothing worse
+
+
+def run(args: argparse.Namespace) -> int:
+    """Render what ``args`` asks for and write the image(s); returns the exit status.
+
+    Errors in the input are raised as :class:`~luxel.errors.LuxelError` for
+    :mod:`luxel.cli` to print on one line; Ctrl-C keeps the image so far (exit 130).
+    """
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        Progress,
+        TaskProgressColumn,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    import luxel
+    from luxel.errors import LuxelError
+    from luxel.rendering.session import RenderInterrupted
+
+    console = Console(stderr=True)
+    scene = luxel.load(args.scene, defines=dict(args.define) or None)
+    if args.output:
+        out = Path(args.output)
+    elif scene.settings.output:
+        # The file the scene asks for (pbrt's Film "filename"); an .exr keeps its name.
+        out = Path(scene.settings.output)
+    else:
+        out = Path(Path(args.scene).stem + ".png" if args.scene else "cornell-box.png")
+    if out.suffix.lower() not in (".png", ".exr"):
+        raise LuxelError(
+            f"unsupported output format {out.suffix!r} (use .png or .exr)", file=out
+        )
+    if not out.parent.exists():
+        raise LuxelError("output directory does not exist", file=out.parent)
+    integrator = args.integrator or scene.settings.integrator
+    diagnostics = _diagnostics_setup(args, scene)
+    options = dict(args.option)
+    show = not args.quiet and args.pixel is None
+    progress = Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        TaskProgressColumn(),
+        TextColumn("{task.fields[spp]}"),
+        TextColumn("[cyan]{task.fields[rate]}"),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+        console=console,
+        disable=not show,
+    )
+    # The bar starts with the first finished pass, so that an error found before any
+    # rendering is the only thing printed.
+    # ... and the task is created then too, so its clock leaves out kernel compilation.
+    task = None
+    started = False
+
+    def report(p: Any) -> None:
+        nonlocal started, task
+        if not started:
+            if note is not None:
+                note.cancel()
+            task = progress.add_task("rendering", total=None, rate="", spp="")
+            progress.start()
+            started = True
+        rate = p.samples_done * p.pixels / max(p.elapsed, 1e-9)
+        if args.time_limit is not None:
+            # A time-limited render ends with the clock: the bar shows the time spent.
+            done, total = min(p.elapsed, args.time_limit), args.time_limit
+            spp = f"{p.samples_done} spp"
+        else:
+            # On a cluster: every finished sample, merged or waiting for an earlier
+            # pass; the rate is the merged image's.
+            done, total = max(p.samples_done, p.samples_finished), p.samples_total
+            spp = f"{p.samples_done}/{p.samples_total} spp"
+        progress.update(
+            task,
+            completed=done,
+            total=total,
+            rate=f"{rate / 1e6:.2f} M samples/s",
+            spp=spp,
+        )
+
+    note = None if args.quiet or _kernels_compiled(integrator) else _CompileNote(console)
+    try:
+        image = luxel.render(
+            scene,
+            spp=args.spp,
+            integrator=args.integrator,
+            max_depth=args.max_depth,
+            seed=args.seed,
+            sampler=args.sampler,
+            resolution=args.resolution,
+            crop=args.crop,
+            pixel=args.pixel,
+            threads=args.threads,
+            time_limit=args.time_limit,
+            options=options,
+            progress=report,
+            cache_file=args.cache_file or diagnostics.cache_file,
+            checkpoint=args.checkpoint,
+            checkpoint_interval=args.checkpoint_interval,
+            resume=args.resume,
+            argv=_without_resume(args.argv),
+            workers=args.workers,
+            scheduler=args.scheduler,
+            tiles=args.tiles,
+            preview=args.preview,
+            **({} if args.pass_spp is None else {"pass_spp": args.pass_spp}),
+        )
+    except RenderInterrupted as stop:
+        # Ctrl-C: the samples done so far (and the checkpoint, if any) are kept.
+        if started:
+            progress.stop()
+            started = False
+            _mark_kernels_compiled(integrator)  # a pass finished: they are compiled
+        stop.image.save(out, exposure=scene.settings.exposure if args.exposure is None
+                        else args.exposure)  # fmt: skip
+        kept = f"; checkpoint {args.checkpoint}" if args.checkpoint else ""
+        sys.stderr.write(
+            f"luxel: interrupted after {stop.image.metadata['spp']} spp: partial image "
+            f"{out}{kept}\n"
+        )
+        return 130
+    finally:
+        if note is not None:
+            note.cancel()
+        if started:
+            progress.stop()
+    _mark_kernels_compiled(integrator)
+    exposure = scene.settings.exposure if args.exposure is None else args.exposure
+    if args.pixel is not None:
+        r, g, b = (float(c) for c in image.pixels[0, 0])
+        print(f"pixel {args.pixel[0]},{args.pixel[1]}: {r:.6g} {g:.6g} {b:.6g}")
+        return 0
+    image.save(out, exposure=exposure)
+    written = [out]
+    if out.suffix.lower() == ".png" and not args.no_exr:
+        image.save(out.with_suffix(".exr"))
+        written.append(out.with_suffix(".exr"))
+    if args.diagnostics is not None:
+        written.append(diagnostics.write(scene, image))
+    m = image.metadata
+    if not args.quiet:
+        cluster = m.get("distributed")
+        n = cluster["workers"] if cluster else 0
+        on = f" on {n} worker{'s' if n > 1 else ''}" if cluster else ""
+        console.print(
+            f"{m['integrator']}, {m['spp']} spp, {image.width}x{image.height}{on} in "
+            f"{m['time']:.2f} s ({m['samples_per_second'] / 1e6:.2f} M samples/s) -> "
+            + ", ".join(str(w) for w in written)
+        )
+        if m["invalid_samples"]:
+            console.print(
+                f"[yellow]{m['invalid_samples']} samples were NaN or infinite "
+                "and were dropped[/]"
+            )
+    return 0
+
+
+class _Diagnostics:
+    """``--diagnostics``: the cache the render builds goes to a file (the user's
+    ``--cache-file`` or a temporary one) so that the overlay reads the same records
+    instead of building them again."""
+
+    def __init__(self, path: Path | None, cache_file: Path | None) -> None:
+        self.path = path
+        self.cache_file = cache_file
+        self._tmp: Any = None
+
+    def write(self, scene: Any, image: Any) -> Path:
+        from luxel.integrators.irradiance_cache import diagnostic_image
+        from luxel.io.images import write_image
+
+        assert self.path is not None
+        m = image.metadata
+        options = dict(m["options"])
+        from luxel.scene.compile import compile_scene
+
+        sized = type(scene)(
+            **{**scene.__dict__,
+               "camera": scene.camera.with_resolution(tuple(m["resolution"]))}
+        )  # fmt: skip
+        overlay = diagnostic_image(image.pixels, compile_scene(sized), options=options,
+                                   seed=m["seed"],
+                                   cache_file=self.cache_file)  # fmt: skip
+        write_image(self.path, overlay, srgb=False)
+        if self._tmp is not None:
+            self._tmp.cleanup()
+        return self.path
+
+
+def _diagnostics_setup(args: argparse.Namespace, scene: Any) -> _Diagnostics:
+    if args.diagnostics is None:
+        return _Diagnostics(None, None)
+    if (args.integrator or scene.settings.integrator) != "irradiance_cache":
+        raise usage_error(args, "--diagnostics needs --integrator irradiance_cache")
+    path = Path(args.diagnostics)
+    if path.suffix.lower() != ".png":
+        raise usage_error(args, f"--diagnostics writes a PNG, not {path.name!r}")
+    if args.cache_file is not None:
+        return _Diagnostics(path, Path(args.cache_file))
+    import tempfile
+
+    tmp = tempfile.TemporaryDirectory(prefix="luxel-irc-")
+    diag = _Diagnostics(path, Path(tmp.name) / "records.npz")
+    diag._tmp = tmp
+    return diag
