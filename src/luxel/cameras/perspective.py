@@ -95,9 +95,11 @@ __all__ = [
     "generate_ray",
 ]
 
-#: Offsets of the image size in the camera row (layout: module docstring).
-WIDTH = 14
-HEIGHT = 15
+#: Offsets in the camera row (layout: module docstring).
+EYE, RIGHT, UP, FORWARD = 0, 3, 6, 9
+TAN_X, TAN_Y, WIDTH, HEIGHT = 12, 13, 14, 15
+LENS_RADIUS, FOCUS_DISTANCE = 16, 17
+CORNER, STEP_X, STEP_Y = 18, 21, 24
 
 Vec3 = tuple[float, float, float]
 FovAxis = Literal["x", "y", "smaller", "larger", "diagonal"]
@@ -347,19 +349,19 @@ class PerspectiveCamera:
         tan_x, tan_y = self.tan_half_fov()
         width, height = self.resolution
         p = np.zeros(CAMERA_PARAMS)
-        p[0:3] = self.eye
-        p[3:6] = right
-        p[6:9] = up
-        p[9:12] = forward
-        p[12] = tan_x
-        p[13] = tan_y
+        p[EYE : EYE + 3] = self.eye
+        p[RIGHT : RIGHT + 3] = right
+        p[UP : UP + 3] = up
+        p[FORWARD : FORWARD + 3] = forward
+        p[TAN_X] = tan_x
+        p[TAN_Y] = tan_y
         p[WIDTH] = width
         p[HEIGHT] = height
-        p[16] = self.lens_radius
-        p[17] = self.focus_distance
-        p[18:21] = forward - tan_x * right + tan_y * up
-        p[21:24] = right * (2.0 * tan_x / width)
-        p[24:27] = -up * (2.0 * tan_y / height)
+        p[LENS_RADIUS] = self.lens_radius
+        p[FOCUS_DISTANCE] = self.focus_distance
+        p[CORNER : CORNER + 3] = forward - tan_x * right + tan_y * up
+        p[STEP_X : STEP_X + 3] = right * (2.0 * tan_x / width)
+        p[STEP_Y : STEP_Y + 3] = -up * (2.0 * tan_y / height)
         return p
 
 
@@ -387,24 +389,24 @@ def generate_ray(camera, fx, fy, ul1, ul2):
         The ray (``d`` unit length) and the rays through ``(fx + 1, fy)`` and
         ``(fx, fy + 1)`` with the same lens point (``rx_o == ry_o == o``).
     """
-    eye = (camera[0], camera[1], camera[2])
-    corner = (camera[18], camera[19], camera[20])
-    step_x = (camera[21], camera[22], camera[23])
-    step_y = (camera[24], camera[25], camera[26])
+    eye = (camera[EYE], camera[EYE + 1], camera[EYE + 2])
+    corner = (camera[CORNER], camera[CORNER + 1], camera[CORNER + 2])
+    step_x = (camera[STEP_X], camera[STEP_X + 1], camera[STEP_X + 2])
+    step_y = (camera[STEP_Y], camera[STEP_Y + 1], camera[STEP_Y + 2])
     # Directions with unit forward component, so a point at depth z is eye + z * dc.
     dc = madd(madd(corner, step_x, fx), step_y, fy)
     dcx = add(dc, step_x)
     dcy = add(dc, step_y)
-    lens_radius = camera[16]
+    lens_radius = camera[LENS_RADIUS]
     if lens_radius <= 0.0:
         return eye, normalize(dc), eye, normalize(dcx), eye, normalize(dcy)
 
     # ---- Thin lens: aim from the lens point at the film point's focus-plane point ----
     lx, ly = sample_uniform_disk_concentric(ul1, ul2)
-    right = (camera[3], camera[4], camera[5])
-    up = (camera[6], camera[7], camera[8])
+    right = (camera[RIGHT], camera[RIGHT + 1], camera[RIGHT + 2])
+    up = (camera[UP], camera[UP + 1], camera[UP + 2])
     o = madd(madd(eye, right, lens_radius * lx), up, lens_radius * ly)
-    focus = camera[17]
+    focus = camera[FOCUS_DISTANCE]
     d = normalize(sub(madd(eye, dc, focus), o))
     rx_d = normalize(sub(madd(eye, dcx, focus), o))
     ry_d = normalize(sub(madd(eye, dcy, focus), o))

@@ -300,6 +300,7 @@ def _make_view(
     resolution: tuple[int, int],
 ) -> View:
     from luxel.cameras import PerspectiveCamera
+    from luxel.cameras import perspective as camera
 
     rep = SURFACES[surface]
     hgt, wid = heights.shape
@@ -330,7 +331,10 @@ def _make_view(
     prm = cam.params()
     w, h = resolution
     fx, fy = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
-    dirs = prm[18:21] + fx[..., None] * prm[21:24] + fy[..., None] * prm[24:27]
+    corner = prm[camera.CORNER : camera.CORNER + 3]
+    step_x = prm[camera.STEP_X : camera.STEP_X + 3]
+    step_y = prm[camera.STEP_Y : camera.STEP_Y + 3]
+    dirs = corner + fx[..., None] * step_x + fy[..., None] * step_y
     dirs = _unit(dirs)
     if surface == "plane":
         t = -eye[1] / np.where(np.abs(dirs[..., 1]) > 1e-12, dirs[..., 1], -1e-12)
