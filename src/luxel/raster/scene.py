@@ -49,6 +49,7 @@ from numpy.typing import NDArray
 from luxel.accel.geometry import DEFAULT_UV
 from luxel.cameras import PerspectiveCamera
 from luxel.lights import (
+    LIGHTS,
     ConstantEnvironment,
     DirectionalLight,
     ImageEnvironment,
@@ -446,6 +447,9 @@ def _lights(scene: Scene, draws: list[Draw], notes: list[str]) -> Lights:
         elif isinstance(light, ImageEnvironment):
             ambient += np.asarray(light.image, np.float64).mean(axis=(0, 1)) * light.scale
             notes.append("image environment drawn as its mean radiance (ambient)")
+        else:
+            # A light plugin raster has no approximation for yet: said, not guessed.
+            notes.append(f"{LIGHTS.of(light).name} light not drawn by the raster preview")
     for shape, draw in zip(scene.shapes, draws, strict=True):
         if not shape.is_emitter:
             continue
