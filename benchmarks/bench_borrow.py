@@ -71,7 +71,7 @@ def main() -> None:
     scene = Scene(**{**scene.__dict__, "camera": scene.camera.with_resolution((n, n))})
     data = compile_scene(scene)
     module = INTEGRATORS[args.integrator]
-    opts = module.options_array()
+    opts = module.OPTIONS.row()
     kernels = {b: make_kernel(module.TAG, b) for b in (False, True)}
     outs = {}
     for b, k in kernels.items():  # compile

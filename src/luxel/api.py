@@ -17,7 +17,7 @@ from typing import Any
 import numba
 
 from luxel.errors import LuxelError
-from luxel.integrators import INTEGRATORS, resolve_options
+from luxel.integrators import INTEGRATORS, requested_options, resolve_options
 from luxel.kernel.scene_data import SceneData
 from luxel.rendering.image import Image
 from luxel.rendering.job import PASS_SPP, TIME_LIMITED_SPP, RenderProgress
@@ -142,12 +142,7 @@ def render(
     name = integrator or settings.integrator
     if name not in INTEGRATORS:
         raise LuxelError(f"unknown integrator {name!r} (use {', '.join(INTEGRATORS)})")
-    opts_dict = dict(settings.integrator_options) if name == settings.integrator else {}
-    opts_dict.update(options or {})
-    if max_depth is not None:
-        if "max_depth" not in INTEGRATORS[name].OPTIONS:
-            raise LuxelError(f"integrator {name!r} has no max_depth option")
-        opts_dict["max_depth"] = max_depth
+    opts_dict = requested_options(name, settings, options, max_depth=max_depth)
     opts = resolve_options(name, opts_dict)
     if spp is None:
         # Time-limited renders are bounded by the clock, not by the scene's spp.

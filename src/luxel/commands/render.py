@@ -28,7 +28,7 @@ __all__ = ["add_parser", "resumed_argv", "run"]
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """The ``render`` subcommand's parser."""
-    from luxel.integrators import INTEGRATORS
+    from luxel.integrators import INTEGRATORS, options_help
     from luxel.samplers import SAMPLERS
 
     r = subparsers.add_parser(
@@ -37,6 +37,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         description="Render SCENE (a luxel .toml, pbrt-v4 .pbrt or Mitsuba 3 .xml "
         "file; none = the bundled Cornell box). Options given here override what the "
         "scene file says, the same way for every format.",
+        # The options come from each integrator's one declaration (its OPTIONS).
+        epilog=options_help(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     r.add_argument(
         "scene",
@@ -212,7 +215,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         default=[],
         metavar="KEY=VALUE",
         help="integrator option, repeatable (e.g. --option sampling=uniform "
-        "for ao); see the integrator's documentation",
+        "for ao); every integrator's options are listed below",
     )
     r.add_argument(
         "-D",

@@ -11,17 +11,14 @@ from __future__ import annotations
 import numpy as np
 
 from luxel.accel.traverse import intersect_closest
-from luxel.integrators.common import no_options
+from luxel.integrators.options import Options
 from luxel.integrators.surface import surface_step
 from luxel.materials import bsdf_base
 from luxel.shapes.interaction import surface_interaction
 from luxel.util.jit import device
 
 TAG = 0
-OPTIONS: dict[str, tuple[type, object, str]] = {}
-
-
-options_array = no_options
+OPTIONS = Options(integrator="albedo")
 
 
 def furnace(albedo: float, Le: float, radius: float) -> float:

@@ -31,6 +31,7 @@ import numpy as np
 
 from luxel.accel.traverse import intersect_any, intersect_closest
 from luxel.integrators.common import DIM_FIRST, spawn_origin
+from luxel.integrators.options import Choice, Option, Options, above, at_least
 from luxel.samplers import sample_2d
 from luxel.shapes.interaction import surface_interaction
 from luxel.util.jit import device
@@ -38,28 +39,19 @@ from luxel.util.sampling import sample_cosine_hemisphere, sample_uniform_hemisph
 from luxel.util.vecmath import coordinate_system, face_forward, neg, to_world
 
 TAG = 3
-SAMPLING = {"uniform": 0, "cosine": 1, "stratified": 2}
-OPTIONS: dict[str, tuple[type, object, str]] = {
-    "samples": (int, 16, "occlusion rays per camera sample"),
-    "sampling": (str, "cosine", "uniform | cosine | stratified"),
-    "max_distance": (float, math.inf, "ignore occluders farther than this"),
-}
-
-
-def options_array(
-    samples: int = 16, sampling: str = "cosine", max_distance: float = math.inf
-) -> np.ndarray:
-    if sampling not in SAMPLING:
-        raise ValueError(f"unknown ao sampling {sampling!r} (use {', '.join(SAMPLING)})")
-    if samples < 1:
-        raise ValueError("ao samples must be >= 1")
-    if not max_distance > 0.0:
-        raise ValueError("ao max_distance must be > 0")
-    a = np.zeros(8)
-    a[0] = samples
-    a[1] = SAMPLING[sampling]
-    a[2] = max_distance
-    return a
+OPTIONS = Options(
+    Option("samples", int, 16, "occlusion rays per camera sample", check=at_least(1),
+           panel=(1, 256)),
+    # The codes are the ``mode`` values ``li`` branches on.
+    Option("sampling", Choice(uniform=0, cosine=1, stratified=2), "cosine",
+           "how occlusion directions are chosen"),
+    Option("max_distance", float, math.inf, "ignore occluders farther than this",
+           check=above(0.0)),
+    integrator="ao",
+)  # fmt: skip
+SAMPLES = OPTIONS.offset("samples")
+SAMPLING = OPTIONS.offset("sampling")
+MAX_DISTANCE = OPTIONS.offset("max_distance")
 
 
 def furnace(albedo: float, Le: float, radius: float) -> float:
@@ -80,9 +72,9 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
     )
     n = face_forward(ng, neg(d))
     s, tt = coordinate_system(n)
-    count = int(opts[0])
-    mode = int(opts[1])
-    tmax = opts[2]
+    count = int(opts[SAMPLES])
+    mode = int(opts[SAMPLING])
+    tmax = opts[MAX_DISTANCE]
     side = int(math.sqrt(count))
     square = side * side == count
     total = 0.0

@@ -12,8 +12,6 @@ Sample dimensions
 
 from __future__ import annotations
 
-import numpy as np
-
 from luxel.util.jit import device
 from luxel.util.vecmath import coordinate_system, cross, dot, normalize
 
@@ -26,8 +24,6 @@ __all__ = [
     "spawn_origin",
     "shading_frame",
     "sides_disagree",
-    "max_depth_option",
-    "no_options",
     "is_black",
     "is_finite_rgb",
 ]
@@ -92,15 +88,3 @@ def sides_disagree(wi, wo, ng, wi_local, wo_local):
         wo[0] * ng[0] + wo[1] * ng[1] + wo[2] * ng[2]
     ) > 0.0
     return same_g != (wi_local[2] * wo_local[2] > 0.0)
-
-
-def max_depth_option(max_depth: int) -> float:
-    """``max_depth`` (Mitsuba convention, -1 = no limit) as the kernel reads it."""
-    if max_depth == 0 or max_depth < -1:
-        raise ValueError("max_depth must be -1 (no limit) or >= 1")
-    return float(max_depth if max_depth > 0 else 2**31 - 1)
-
-
-def no_options(**_: object) -> np.ndarray:
-    """The options row of an integrator that has none."""
-    return np.zeros(8)

@@ -10,14 +10,11 @@ from __future__ import annotations
 import numpy as np
 
 from luxel.accel.traverse import intersect_closest
-from luxel.integrators.common import no_options
+from luxel.integrators.options import Options
 from luxel.util.jit import device
 
 TAG = 2
-OPTIONS: dict[str, tuple[type, object, str]] = {}
-
-
-options_array = no_options
+OPTIONS = Options(integrator="depth")
 
 
 def furnace(albedo: float, Le: float, radius: float) -> float:

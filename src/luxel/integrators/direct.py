@@ -13,8 +13,9 @@ from __future__ import annotations
 import numpy as np
 
 from luxel.accel.traverse import intersect_closest
-from luxel.integrators.common import bounce_dim, is_black, no_options, spawn_origin
+from luxel.integrators.common import bounce_dim, is_black, spawn_origin
 from luxel.integrators.nee import emitter_mis_weight, env_mis_weight, sample_direct
+from luxel.integrators.options import Options
 from luxel.integrators.surface import camera_surface_step
 from luxel.lights import area_Le, env_Le
 from luxel.materials import bsdf_is_delta, bsdf_sample
@@ -24,10 +25,7 @@ from luxel.util.jit import device
 from luxel.util.vecmath import neg, to_world
 
 TAG = 4
-OPTIONS: dict[str, tuple[type, object, str]] = {}
-
-
-options_array = no_options
+OPTIONS = Options(integrator="direct")
 
 
 def furnace(albedo: float, Le: float, radius: float) -> float:

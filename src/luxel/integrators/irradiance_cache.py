@@ -119,7 +119,6 @@ from luxel.errors import LuxelError
 from luxel.integrators.common import (
     bounce_dim,
     is_black,
-    max_depth_option,
     sides_disagree,
     spawn_origin,
 )
@@ -137,6 +136,16 @@ from luxel.integrators.nee import (
     env_mis_weight,
     light_sample,
     sample_direct,
+)
+from luxel.integrators.options import (
+    Choice,
+    Option,
+    Options,
+    at_least,
+    depth_limit,
+    ordered,
+    power_of_two,
+    within,
 )
 from luxel.integrators.path import trace
 from luxel.integrators.prepare import PrepareContext
@@ -162,7 +171,6 @@ from luxel.util.vecmath import (
 __all__ = [
     "TAG",
     "OPTIONS",
-    "options_array",
     "li",
     "prepare",
     "build_cache",
@@ -173,39 +181,58 @@ __all__ = [
 ]
 
 TAG = 7
-WEIGHTS = {"ward": WEIGHT_WARD, "tabellion": WEIGHT_TABELLION}
 FORMAT_VERSION = 1
 
-OPTIONS: dict[str, tuple[type, object, str]] = {
-    "a": (float, 0.15, "accuracy (Ward's a): smaller = more records"),
-    "m": (int, 16, "gather elevation strata M"),
-    "n": (int, 32, "gather azimuth strata N"),
-    "min_px": (float, 3.0, "smallest influence radius in pixel footprints"),
-    "max_px": (float, 20.0, "largest influence radius in pixel footprints"),
-    "min_radius": (float, 0.0, "smallest influence radius / scene diagonal"),
-    "max_radius": (float, 0.25, "largest influence radius / scene diagonal"),
-    "gradients": (bool, True, "extrapolate with rotational + translational gradients"),
-    "gradient_limit": (bool, True, "limit radii by E / |grad_t|"),
-    "neighbour_clamp": (bool, True, "triangle-inequality clamping of radii"),
-    "prepass": (int, 16, "pixel spacing of the first pre-pass grid (power of two)"),
-    "max_bounces": (
-        int,
-        0,
-        "bounces in the gathers: 0 = all (path-traced), 1 = single, >1 = cached",
-    ),
-    "weight": (str, "ward", "ward | tabellion"),
-    "max_depth": (int, -1, "longest path of the final render, -1 = no limit"),
-    "rr_depth": (int, 5, "segments before Russian roulette (fallback paths)"),
-    "min_depth": (int, 1, "shortest path counted in segments (3 = indirect only)"),
-    "gather_error": (float, 0.05, "relative std error a record's gather aims for"),
-    "gather_rounds": (int, 8, "most rounds of M x N rays per record (adaptive)"),
-    "regathers": (int, 0, "max_bounces=0: regathers with lookups at the gather hits"),
-}
+OPTIONS = Options(
+    Option("a", float, 0.15, "accuracy (Ward's a): smaller = more records",
+           check=within(0.0, 2.0, open_lo=True)),
+    Option("m", int, 16, "gather elevation strata M", check=at_least(2)),
+    Option("n", int, 32, "gather azimuth strata N", check=at_least(3)),
+    Option("min_px", float, 3.0, "smallest influence radius in pixel footprints",
+           check=at_least(0.0)),
+    Option("max_px", float, 20.0, "largest influence radius in pixel footprints",
+           check=at_least(0.0)),
+    Option("min_radius", float, 0.0, "smallest influence radius / scene diagonal",
+           check=at_least(0.0)),
+    Option("max_radius", float, 0.25, "largest influence radius / scene diagonal",
+           check=at_least(0.0)),
+    Option("gradients", bool, True,
+           "extrapolate with rotational + translational gradients"),
+    Option("gradient_limit", bool, True, "limit radii by E / |grad_t|"),
+    Option("neighbour_clamp", bool, True, "triangle-inequality clamping of radii"),
+    Option("prepass", int, 16, "pixel spacing of the first pre-pass grid",
+           check=power_of_two()),
+    Option("max_bounces", int, 0,
+           "bounces in the gathers: 0 = all (path-traced), 1 = single, >1 = cached",
+           check=at_least(0, "0 = all bounces")),
+    Option("weight", Choice(ward=WEIGHT_WARD, tabellion=WEIGHT_TABELLION), "ward",
+           "interpolation weight: Ward 1988 or Tabellion & Lamorlette 2004"),
+    depth_limit("max_depth", "longest path of the final render in segments"),
+    Option("rr_depth", int, 5, "segments before Russian roulette (fallback paths)",
+           check=at_least(1)),
+    Option("min_depth", int, 1, "shortest path counted in segments (3 = indirect only)",
+           check=at_least(1)),
+    Option("gather_error", float, 0.05, "relative std error a record's gather aims for",
+           check=at_least(0.0, "0 = one round of M x N rays")),
+    Option("gather_rounds", int, 8, "most rounds of M x N rays per record (adaptive)",
+           check=at_least(1)),
+    Option("regathers", int, 0,
+           "max_bounces=0: regathers with lookups at the gather hits",
+           check=at_least(0)),
+    integrator="irradiance_cache",
+    constraints=(ordered("min_px", "max_px"), ordered("min_radius", "max_radius")),
+)  # fmt: skip
 
-# Row layout of the options array.
-_A, _M, _N, _MIN_PX, _MAX_PX, _MIN_R, _MAX_R, _GRAD, _GLIMIT, _NCLAMP = range(10)
-_PREPASS, _BOUNCES, _WEIGHT, _MAX_DEPTH, _RR_DEPTH, _MIN_DEPTH = range(10, 16)
-_GATHER_ERROR, _GATHER_ROUNDS, _REGATHERS = range(16, 19)
+# Row offsets of the options, under the short names the builder and ``li`` use.
+_A, _M, _N = OPTIONS.offset("a"), OPTIONS.offset("m"), OPTIONS.offset("n")
+_MIN_PX, _MAX_PX = OPTIONS.offset("min_px"), OPTIONS.offset("max_px")
+_MIN_R, _MAX_R = OPTIONS.offset("min_radius"), OPTIONS.offset("max_radius")
+_GRAD, _GLIMIT = OPTIONS.offset("gradients"), OPTIONS.offset("gradient_limit")
+_NCLAMP, _PREPASS = OPTIONS.offset("neighbour_clamp"), OPTIONS.offset("prepass")
+_BOUNCES, _WEIGHT = OPTIONS.offset("max_bounces"), OPTIONS.offset("weight")
+_MAX_DEPTH, _RR_DEPTH = OPTIONS.offset("max_depth"), OPTIONS.offset("rr_depth")
+_MIN_DEPTH, _GATHER_ERROR = OPTIONS.offset("min_depth"), OPTIONS.offset("gather_error")
+_GATHER_ROUNDS, _REGATHERS = OPTIONS.offset("gather_rounds"), OPTIONS.offset("regathers")
 
 #: Seed offset of the cache's own random numbers (distinct from the render's streams).
 _CACHE_SEED = 0x1CAC4E
@@ -222,74 +249,6 @@ _SECONDARY_REACH = 2.0
 #: Sample dimensions per gather ray: 0-1 jitter in the stratum, 2 light choice, 3-4
 #: point on the light.
 _DIMS_PER_RAY = 8
-
-
-def options_array(
-    a: float = 0.15,
-    m: int = 16,
-    n: int = 32,
-    min_px: float = 3.0,
-    max_px: float = 20.0,
-    min_radius: float = 0.0,
-    max_radius: float = 0.25,
-    gradients: bool = True,
-    gradient_limit: bool = True,
-    neighbour_clamp: bool = True,
-    prepass: int = 16,
-    max_bounces: int = 0,
-    weight: str = "ward",
-    max_depth: int = -1,
-    rr_depth: int = 5,
-    min_depth: int = 1,
-    gather_error: float = 0.05,
-    gather_rounds: int = 8,
-    regathers: int = 0,
-) -> np.ndarray:
-    if not 0.0 < a <= 2.0:
-        raise ValueError("a must be in (0, 2]")
-    if m < 2 or n < 3:
-        raise ValueError("gather needs m >= 2 and n >= 3 strata")
-    if not 0.0 <= min_px <= max_px:
-        raise ValueError("need 0 <= min_px <= max_px")
-    if not 0.0 <= min_radius <= max_radius:
-        raise ValueError("need 0 <= min_radius <= max_radius")
-    if prepass < 1 or prepass & (prepass - 1):
-        raise ValueError("prepass must be a power of two >= 1")
-    if max_bounces < 0:
-        raise ValueError("max_bounces must be >= 0 (0 = all bounces)")
-    if weight not in WEIGHTS:
-        raise ValueError(f"unknown weight {weight!r} (use {', '.join(WEIGHTS)})")
-    if rr_depth < 1:
-        raise ValueError("rr_depth must be >= 1")
-    if min_depth < 1:
-        raise ValueError("min_depth must be >= 1")
-    if not gather_error >= 0.0:
-        raise ValueError("gather_error must be >= 0 (0 = one round of M x N rays)")
-    if gather_rounds < 1:
-        raise ValueError("gather_rounds must be >= 1")
-    if regathers < 0:
-        raise ValueError("regathers must be >= 0")
-    row = np.zeros(19)
-    row[_A] = a
-    row[_M] = m
-    row[_N] = n
-    row[_MIN_PX] = min_px
-    row[_MAX_PX] = max_px
-    row[_MIN_R] = min_radius
-    row[_MAX_R] = max_radius
-    row[_GRAD] = float(bool(gradients))
-    row[_GLIMIT] = float(bool(gradient_limit))
-    row[_NCLAMP] = float(bool(neighbour_clamp))
-    row[_PREPASS] = prepass
-    row[_BOUNCES] = max_bounces
-    row[_WEIGHT] = WEIGHTS[weight]
-    row[_MAX_DEPTH] = max_depth_option(max_depth)
-    row[_RR_DEPTH] = rr_depth
-    row[_MIN_DEPTH] = min_depth
-    row[_GATHER_ERROR] = gather_error
-    row[_GATHER_ROUNDS] = gather_rounds
-    row[_REGATHERS] = regathers
-    return row
 
 
 # ---- Gather: one record ---------------------------------------------------------------
@@ -1233,7 +1192,7 @@ def diagnostic_image(
     (large) map of the weighted mean influence radius at each pixel's first diffuse
     point (black where no record covers it), with dots at the records' pixels.
     """
-    opts = options_array(**(options or {}))
+    opts = OPTIONS.row(options)
     width, height = camera_resolution(data.camera)
     ctx = PrepareContext(
         data=data, opts=opts, options=dict(options or {}), sampler=0,

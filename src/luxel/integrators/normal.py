@@ -12,20 +12,17 @@ from __future__ import annotations
 import numpy as np
 
 from luxel.accel.traverse import intersect_closest
+from luxel.integrators.options import Option, Options
 from luxel.integrators.surface import camera_surface_step
 from luxel.shapes.interaction import surface_interaction
 from luxel.util.jit import device
 
 TAG = 1
-OPTIONS: dict[str, tuple[type, object, str]] = {
-    "raw": (bool, False, "write normals in [-1, 1] instead of 0.5 * (n + 1)"),
-}
-
-
-def options_array(raw: bool = False) -> np.ndarray:
-    a = np.zeros(8)
-    a[0] = 1.0 if raw else 0.0
-    return a
+OPTIONS = Options(
+    Option("raw", bool, False, "write normals in [-1, 1] instead of 0.5 * (n + 1)"),
+    integrator="normal",
+)
+RAW = OPTIONS.offset("raw")
 
 
 def furnace(albedo: float, Le: float, radius: float) -> float | None:
@@ -46,6 +43,6 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
     )
     ns = camera_surface_step(scene, shape, p, d, ns, dpdu, dpdv, u, v, prim, b1, b2,
                              rx_o, rx_d, ry_o, ry_d, pixel).ns  # fmt: skip
-    if opts[0] != 0.0:
+    if opts[RAW] != 0.0:
         return ns
     return (0.5 * (ns[0] + 1.0), 0.5 * (ns[1] + 1.0), 0.5 * (ns[2] + 1.0))

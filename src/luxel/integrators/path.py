@@ -32,11 +32,11 @@ from luxel.accel.traverse import intersect_closest
 from luxel.integrators.common import (
     bounce_dim,
     is_black,
-    max_depth_option,
     sides_disagree,
     spawn_origin,
 )
 from luxel.integrators.nee import emitter_mis_weight, env_mis_weight, sample_direct
+from luxel.integrators.options import Option, Options, at_least, depth_limit
 from luxel.integrators.surface import surface_step
 from luxel.lights import area_Le, env_Le
 from luxel.materials import bsdf_is_delta, bsdf_sample
@@ -46,29 +46,17 @@ from luxel.util.jit import device
 from luxel.util.vecmath import max_component, neg, to_world
 
 TAG = 5
-OPTIONS: dict[str, tuple[type, object, str]] = {
-    "max_depth": (
-        int,
-        -1,
-        "longest path in segments (Mitsuba convention), -1 = no limit",
-    ),
-    "rr_depth": (int, 5, "segments before Russian roulette starts"),
-    "min_depth": (int, 1, "shortest path counted in segments (3 = indirect only)"),
-}
-
-
-def options_array(
-    max_depth: int = -1, rr_depth: int = 5, min_depth: int = 1
-) -> np.ndarray:
-    if rr_depth < 1:
-        raise ValueError("rr_depth must be >= 1")
-    if min_depth < 1:
-        raise ValueError("min_depth must be >= 1")
-    a = np.zeros(8)
-    a[0] = max_depth_option(max_depth)
-    a[1] = rr_depth
-    a[2] = min_depth
-    return a
+OPTIONS = Options(
+    depth_limit("max_depth", "longest path in segments (Mitsuba convention)"),
+    Option("rr_depth", int, 5, "segments before Russian roulette starts",
+           check=at_least(1), panel=(1, 32)),
+    Option("min_depth", int, 1, "shortest path counted in segments (3 = indirect only)",
+           check=at_least(1), panel=(1, 8)),
+    integrator="path",
+)  # fmt: skip
+MAX_DEPTH = OPTIONS.offset("max_depth")
+RR_DEPTH = OPTIONS.offset("rr_depth")
+MIN_DEPTH = OPTIONS.offset("min_depth")
 
 
 def furnace(albedo: float, Le: float, radius: float) -> float:
@@ -81,8 +69,8 @@ def furnace(albedo: float, Le: float, radius: float) -> float:
 
 @device
 def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp):
-    L, _ = trace(scene, int(opts[0]), int(opts[1]), int(opts[2]), o, d, skind, seed,
-                 pixel, index, spp)  # fmt: skip
+    L, _ = trace(scene, int(opts[MAX_DEPTH]), int(opts[RR_DEPTH]), int(opts[MIN_DEPTH]),
+                 o, d, skind, seed, pixel, index, spp)  # fmt: skip
     return L
 
 

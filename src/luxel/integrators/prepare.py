@@ -36,7 +36,7 @@ class PrepareContext:
     data : SceneData
         The compiled scene the kernels read.
     opts : (N,) float64
-        The integrator's option row (``options_array``; its length is the
+        The integrator's option row (``OPTIONS.row``; its length is the
         integrator's own).
     options : dict
         The options as the user gave them (names to values).

@@ -23,9 +23,9 @@ from luxel.accel.traverse import intersect_closest
 from luxel.integrators.common import (
     bounce_dim,
     is_black,
-    max_depth_option,
     spawn_origin,
 )
+from luxel.integrators.options import Options, depth_limit
 from luxel.integrators.surface import surface_step
 from luxel.lights import area_Le, env_Le
 from luxel.materials import bsdf_eval, bsdf_is_delta, bsdf_sample
@@ -36,21 +36,13 @@ from luxel.util.sampling import sample_uniform_sphere
 from luxel.util.vecmath import neg, to_world
 
 TAG = 6
-OPTIONS: dict[str, tuple[type, object, str]] = {
-    "max_depth": (
-        int,
-        -1,
-        "longest path in segments (Mitsuba convention), -1 = no limit",
-    ),
-}
+OPTIONS = Options(
+    depth_limit("max_depth", "longest path in segments (Mitsuba convention)"),
+    integrator="randomwalk",
+)  # fmt: skip
+MAX_DEPTH = OPTIONS.offset("max_depth")
 
 FOUR_PI = 4.0 * math.pi
-
-
-def options_array(max_depth: int = -1) -> np.ndarray:
-    a = np.zeros(8)
-    a[0] = max_depth_option(max_depth)
-    return a
 
 
 def furnace(albedo: float, Le: float, radius: float) -> float:
@@ -63,7 +55,7 @@ def furnace(albedo: float, Le: float, radius: float) -> float:
 
 @device
 def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp):
-    max_depth = int(opts[0])
+    max_depth = int(opts[MAX_DEPTH])
     L = (0.0, 0.0, 0.0)
     beta = (1.0, 1.0, 1.0)
     depth = 0

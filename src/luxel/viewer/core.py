@@ -11,8 +11,9 @@ Controls
     shift + left drag
     scroll                      zoom towards / away from the target
     ``r``                       back to the scene's camera
-    panel                       integrator, exposure, bump method, max depth,
-                                "Save image"; spp so far and samples/s
+    panel                       integrator, exposure, bump method, the integrator's
+                                options (from its declaration: check boxes, combos,
+                                sliders), "Save image"; spp so far and samples/s
     ==========================  ===================================================
 
 While a drag moves the camera the display shows the raster preview
@@ -37,7 +38,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from os import PathLike
 from pathlib import Path
 from typing import Any
@@ -46,7 +47,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from luxel.errors import LuxelError
-from luxel.integrators import INTEGRATORS
+from luxel.integrators import INTEGRATORS, requested_options
+from luxel.integrators.options import Choice, Option
 from luxel.rendering.image import Image
 from luxel.scene.model import Scene
 from luxel.ui import UI, DrawList, InputState
@@ -83,9 +85,17 @@ class Settings:
     """What the panel edits."""
 
     integrator: str
-    max_depth: int  # 0 = no limit (luxel's -1)
     exposure: float  # stops
     bump: int = 0  # index into Viewer.bump_choices (0: as the scene says)
+    #: Integrator options by name, as ``luxel.render`` takes them (``max_depth`` -1 =
+    #: no limit). Shared by name between integrators, so a depth set for ``path``
+    #: holds for ``randomwalk`` too; an integrator's first showing fills in its own.
+    options: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def max_depth(self) -> int:
+        """The depth limit, -1 = none (the integrators' ``max_depth`` option)."""
+        return int(self.options.get("max_depth", -1))
 
 
 class Viewer:
@@ -163,17 +173,13 @@ class Viewer:
                 f"the viewer cannot show integrator {name!r} "
                 f"(use {', '.join(self.integrators)})"
             )
-        if max_depth is None:
-            depth = scene.settings.integrator_options.get("max_depth", -1)
-            max_depth = 0 if depth < 0 else int(depth)
         self.settings = Settings(
             integrator=name,
-            max_depth=max_depth,
             exposure=scene.settings.exposure if exposure is None else float(exposure),
         )
-        # The slider reaches 32, or the scene's own limit when that is longer (the
-        # Cornell box asks for 65), so that showing it never changes the value.
-        self._depth_max = max(32, self.settings.max_depth)
+        if max_depth is not None:
+            self.settings.options["max_depth"] = max_depth if max_depth > 0 else -1
+        self._fill_options()
         self.save_path = Path(save_path)
         if self.save_path.suffix.lower() not in (".png", ".exr"):
             raise LuxelError("the save path must end in .png or .exr", file=save_path)
@@ -214,6 +220,7 @@ class Viewer:
 
     def _rows(self) -> list[tuple[str, float]]:
         item, line = self.ui.item_height, self.ui.font.line_height
+        declared = INTEGRATORS[self.settings.integrator].OPTIONS
         return [
             ("integrator", item),
             ("spp", line),
@@ -222,7 +229,8 @@ class Viewer:
             ("exposure", item),
             ("bump", item),
             ("bump note", line),
-            ("max depth", item),
+            # One row per option the integrator's declaration puts in the panel.
+            *((o.name, item) for o in declared.in_panel()),
             ("save", item),
             ("status", line),
         ]
@@ -323,6 +331,7 @@ class Viewer:
             k = ui.combo("integrator", self.integrators.index(st.integrator),
                          self.integrators)  # fmt: skip
             st.integrator = self.integrators[k]
+            self._fill_options()
             ui.label(self.shown_label(snap))
             rate = self.history[-1] if self.history else 0.0
             ui.label(f"samples/s {rate / 1e6:.3f} M")
@@ -331,10 +340,44 @@ class Viewer:
                                           fmt="{:+.2f}")  # fmt: skip
             st.bump = ui.combo("bump", st.bump, self._bump_labels)
             ui.label(self._bump_note, color=dim)
-            st.max_depth = ui.slider_int("max depth", st.max_depth, 0, self._depth_max)
+            for option in INTEGRATORS[st.integrator].OPTIONS.in_panel():
+                st.options[option.name] = self._option_widget(option)
             save = ui.button("Save image")
             ui.label(self.status, color=dim)
         return save
+
+    def _fill_options(self) -> None:
+        """Give the current integrator's options their starting values where the
+        panel has none yet: what ``luxel.render`` would use (the scene's options when
+        it is the scene's integrator, else the declared defaults)."""
+        name = self.settings.integrator
+        start = INTEGRATORS[name].OPTIONS.resolve(
+            requested_options(name, self.scene.settings)
+        )
+        for key, value in start.items():
+            self.settings.options.setdefault(key, value)
+
+    def _option_widget(self, option: Option) -> Any:
+        """One row of the panel for ``option``, from its declaration: a check box
+        (bool), a combo (choice) or a slider over ``option.panel``; returns the value
+        it shows. A slider reaches the current value when that lies beyond its range
+        (the Cornell box asks for 65 segments), so showing it never changes it."""
+        ui, value = self.ui, self.settings.options[option.name]
+        label = option.name.replace("_", " ")
+        if option.type is bool:
+            return ui.checkbox(label, bool(value))
+        if isinstance(option.type, Choice):
+            names = option.type.names
+            return names[ui.combo(label, names.index(value), names)]
+        assert option.panel is not None
+        lo, hi = option.panel
+        if option.is_depth_limit:  # -1 (no limit) shows as 0
+            shown = ui.slider_int(label, max(value, 0), int(lo), max(int(hi), value))
+            return shown if shown > 0 else -1
+        hi = max(hi, value)
+        if option.type is int:
+            return ui.slider_int(label, value, int(lo), int(hi))
+        return ui.slider_float(label, value, lo, hi, fmt="{:.3g}")
 
     def shown_label(self, snap: Snapshot) -> str:
         """The panel's line on what the display shows: samples so far, or which
@@ -348,10 +391,10 @@ class Viewer:
     def view(self) -> View:
         """The view the panel and camera ask for now."""
         st = self.settings
-        has_depth = "max_depth" in INTEGRATORS[st.integrator].OPTIONS
-        depth = (st.max_depth if st.max_depth > 0 else -1) if has_depth else None
+        declared = INTEGRATORS[st.integrator].OPTIONS
+        options = tuple((o.name, st.options[o.name]) for o in declared.in_panel())
         return View(
-            self.orbit.camera(), st.integrator, depth,
+            self.orbit.camera(), st.integrator, options,
             preview=self._drag is not None and self._dragged,
             bump=self.bump_choices[st.bump],
         )  # fmt: skip

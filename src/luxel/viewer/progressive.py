@@ -34,8 +34,10 @@ import os
 import sys
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any
 
 import numba
 import numpy as np
@@ -43,7 +45,7 @@ from numpy.typing import NDArray
 
 from luxel.cameras import PerspectiveCamera
 from luxel.errors import LuxelError
-from luxel.integrators import INTEGRATORS
+from luxel.integrators import INTEGRATORS, requested_options, resolve_options
 from luxel.kernel.scene_data import SceneData
 from luxel.rendering.job import render_pass
 from luxel.samplers import SAMPLERS
@@ -70,25 +72,20 @@ class View:
 
     camera: PerspectiveCamera
     integrator: str
-    max_depth: int | None  # None: the integrator's default (or it has none)
+    #: Integrator options (name, value) on top of the scene's, as the panel sets them.
+    options: tuple[tuple[str, Any], ...] = ()
     preview: bool = False
     bump: str = SCENE  # a luxel.viewer.bump choice
 
 
-def _options(scene: Scene, integrator: str, max_depth: int | None) -> np.ndarray:
+def _options(
+    scene: Scene, integrator: str, options: Mapping[str, Any] = MappingProxyType({})
+) -> np.ndarray:
     """The integrator's option row, as ``luxel.render`` builds it: the scene's options
-    when it is the scene's integrator, then ``max_depth``."""
-    module = INTEGRATORS[integrator]
-    settings = scene.settings
-    options = (
-        dict(settings.integrator_options) if integrator == settings.integrator else {}
+    when it is the scene's integrator, then ``options``."""
+    return resolve_options(
+        integrator, requested_options(integrator, scene.settings, options)
     )
-    if max_depth is not None and "max_depth" in module.OPTIONS:
-        options["max_depth"] = max_depth
-    try:
-        return module.options_array(**options)
-    except (ValueError, TypeError) as err:
-        raise LuxelError(f"integrator {integrator!r}: {err}") from None
 
 
 class Job:
@@ -121,7 +118,9 @@ class Job:
         self.view = view
         self.width, self.height = camera.resolution
         self.data = apply_to_data(data, view.bump)._replace(camera=camera.params())
-        self.opts = _options(scene, integrator, None if view.preview else view.max_depth)
+        self.opts = _options(
+            scene, integrator, {} if view.preview else dict(view.options)
+        )
         self.kernel = render_pass(integrator)
         settings = scene.settings
         self.sampler = SAMPLERS[settings.sampler]

@@ -18,7 +18,7 @@ def _job(spp: int, pass_spp: int) -> tuple[luxel.Scene, RenderJob]:
     scene = luxel.load()
     scene = luxel.Scene(**{**scene.__dict__,
                            "camera": scene.camera.with_resolution(RES)})  # fmt: skip
-    opts = luxel.integrators.INTEGRATORS["path"].options_array()
+    opts = luxel.integrators.INTEGRATORS["path"].OPTIONS.row()
     job = RenderJob(
         integrator="path", data=compile_scene(scene), opts=opts, aux=(),
         sampler=SAMPLERS[scene.settings.sampler], seed=7, spp=spp,

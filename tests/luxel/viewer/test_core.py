@@ -102,6 +102,67 @@ def test_integrator_combo_switches_the_render(viewer):
     assert not np.allclose(snap.image, albedo, atol=0.05)
 
 
+def _choose(v, name, item):
+    _click(v, *_centre(_slider_frame(v, name)))  # opens the list
+    popup = v.ui.popup_rect
+    assert popup is not None
+    _click(v, popup[0] + 20, popup[1] + (item + 0.5) * v.ui.item_height)
+
+
+def test_the_panel_shows_the_integrators_declared_options(viewer):
+    from luxel.integrators import INTEGRATORS
+
+    viewer.frame()
+    names = [row for row, _ in viewer._rows()]
+    assert not set(names) & set(INTEGRATORS["ao"].OPTIONS.names)  # albedo has none
+    _choose(viewer, "integrator", viewer.integrators.index("ao"))
+    assert viewer.settings.integrator == "ao"
+    names = [row for row, _ in viewer._rows()]
+    # ao declares samples (with a slider range) and sampling (a choice); max_distance
+    # has no slider range, so the panel leaves it to the scene.
+    assert "samples" in names and "sampling" in names and "max_distance" not in names
+    assert viewer.settings.options["sampling"] == "cosine"  # the declared default
+    _choose(
+        viewer,
+        "sampling",
+        INTEGRATORS["ao"].OPTIONS["sampling"].type.names.index("uniform"),
+    )
+    assert viewer.settings.options["sampling"] == "uniform"
+    # Dragging the samples slider to its left end asks for 1 ray; the view carries
+    # both values to the render, which restarts with them.
+    frame = _slider_frame(viewer, "samples")
+    x, y = _centre(frame)
+    viewer.frame([Event("move", x=x, y=y), Event("press")])
+    viewer.frame([Event("move", x=frame[0] + 1, y=y)])
+    viewer.frame([Event("release")])
+    assert viewer.settings.options["samples"] == 1
+    viewer.frame()
+    view = viewer.progressive.snapshot().view
+    assert dict(view.options) == {"samples": 1, "sampling": "uniform"}
+    job_opts = viewer.progressive._job.opts
+    ao = INTEGRATORS["ao"]
+    assert job_opts[ao.SAMPLES] == 1 and job_opts[ao.SAMPLING] == 0
+
+
+def test_the_depth_slider_shows_no_limit_as_zero():
+    scene = luxel.load()
+    v = Viewer(scene, resolution=RES, integrator="path", spp=4,
+               background=False, backend="software", preview="cpu")  # fmt: skip
+    try:
+        # The bundled scene's own limit, beyond the slider's declared range.
+        expected = scene.settings.integrator_options.get("max_depth", -1)
+        assert v.settings.options["max_depth"] == expected
+        assert dict(v.view().options)["max_depth"] == expected
+        frame = _slider_frame(v, "max_depth")
+        x, y = _centre(frame)
+        v.frame([Event("move", x=x, y=y), Event("press")])
+        v.frame([Event("move", x=frame[0] + 1, y=y)])
+        v.frame([Event("release")])
+        assert v.settings.options["max_depth"] == -1  # slider at 0: no limit
+    finally:
+        v.close()
+
+
 def test_save_image_button_writes_the_file(viewer, tmp_path):
     for _ in range(2):
         viewer.frame()

@@ -25,7 +25,7 @@ def _scene():
 def test_passes_are_bitwise_luxel_render():
     scene = _scene()
     prog = Progressive(scene, spp=5, background=False)
-    prog.set_view(View(scene.camera, "albedo", None))
+    prog.set_view(View(scene.camera, "albedo"))
     while prog.step():
         pass
     snap = prog.snapshot()
@@ -39,7 +39,7 @@ def test_background_thread_converges_and_restarts():
     scene = _scene()
     prog = Progressive(scene, spp=4, background=True)
     try:
-        prog.set_view(View(scene.camera, "albedo", None))
+        prog.set_view(View(scene.camera, "albedo"))
         assert prog.wait(4, timeout=60)
         first = prog.snapshot()
         np.testing.assert_array_equal(
@@ -47,7 +47,7 @@ def test_background_thread_converges_and_restarts():
         )
         orbit = Orbit(scene.camera)
         orbit.orbit(0.5, 0.0)
-        moved = View(orbit.camera(), "albedo", None)
+        moved = View(orbit.camera(), "albedo")
         prog.set_view(moved)
         assert prog.wait(4, timeout=60)
         second = prog.snapshot()
@@ -60,7 +60,7 @@ def test_background_thread_converges_and_restarts():
 def test_preview_is_a_cheap_upscaled_albedo():
     scene = _scene()
     prog = Progressive(scene, spp=8, background=False)
-    prog.set_view(View(scene.camera, "albedo", None, preview=True))
+    prog.set_view(View(scene.camera, "albedo", preview=True))
     assert prog.step() and not prog.step()  # one pass, then done
     snap = prog.snapshot()
     assert snap.image.shape == (RES[1], RES[0], 3) and snap.spp == 1
@@ -76,7 +76,7 @@ def test_worker_runs_at_lower_priority_than_the_ui():
     base = os.getpriority(os.PRIO_PROCESS, 0)
     prog = Progressive(scene, spp=1, nice=RENDER_NICE)
     try:
-        prog.set_view(View(scene.camera, "albedo", None))
+        prog.set_view(View(scene.camera, "albedo"))
         assert prog.wait(1)
         tid = prog.worker_id
         assert tid is not None and tid != threading.get_native_id()

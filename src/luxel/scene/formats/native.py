@@ -585,16 +585,14 @@ def scene_from_dict(
     known = INTEGRATORS[settings.integrator].OPTIONS
     for key, value in options.items():
         if key not in known:
-            valid = ", ".join(["type", *known]) or "type"
+            valid = ", ".join(["type", *known.names])
             raise integ.error(f"unknown key {key!r} (valid here: {valid})")
-        expected = known[key][0]
-        if expected is float and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-        if not isinstance(value, expected) or (
-            expected is int and isinstance(value, bool)
-        ):
-            raise integ.error(f"expected {expected.__name__}, got {value!r}", key)
-        options[key] = value
+        try:
+            # Each option's own type and rule, so the file and key are named; rules
+            # between options are checked when the render resolves them.
+            options[key] = known[key].validate(value)
+        except (TypeError, ValueError) as err:
+            raise integ.error(str(err), key) from None
     settings.integrator_options = options
     integ.done()
 
