@@ -1,12 +1,20 @@
 """``ao``: ambient occlusion, with the seed's three ways of choosing directions.
 
 The estimated quantity is the cosine-weighted visibility over the hemisphere around the
-geometric normal (facing the viewer)::
+shading normal (facing the viewer)::
 
     AO(p) = 1/pi * integral over H of V(p, w) cos(theta) dw
 
-which is 1 for an unoccluded surface. Each sampling mode divides by its own pdf, so all
-three converge to the same image and differ only in noise (the seed's *Better Sampling*):
+which is 1 for an unoccluded surface. The normal is the one surface step's
+(:mod:`luxel.integrators.surface`): interpolated, then bumped by the material's bump,
+normal or derivative map, so occlusion shows the same relief as the shaded image (as
+Mitsuba 3's ``ao`` integrator works in the shading frame). A direction above the
+shading hemisphere but below the geometric surface counts as occluded: the surface
+itself is in the way. On flat geometry without maps the two normals agree and nothing
+differs from a geometric-normal estimate.
+
+Each sampling mode divides by its own pdf, so all three converge to the same image and
+differ only in noise (the seed's *Better Sampling*):
 
 * ``uniform``: uniform hemisphere, pdf 1/(2 pi); estimator 2 V cos(theta).
 * ``cosine``: cosine-weighted (Malley), pdf cos(theta)/pi; estimator V.
@@ -32,11 +40,12 @@ import numpy as np
 from luxel.accel.traverse import intersect_any, intersect_closest
 from luxel.integrators.common import DIM_FIRST, spawn_origin
 from luxel.integrators.options import Choice, Option, Options, above, at_least
+from luxel.integrators.surface import camera_surface_step
 from luxel.samplers import sample_2d
 from luxel.shapes.interaction import surface_interaction
 from luxel.util.jit import device
 from luxel.util.sampling import sample_cosine_hemisphere, sample_uniform_hemisphere
-from luxel.util.vecmath import coordinate_system, face_forward, neg, to_world
+from luxel.util.vecmath import coordinate_system, dot, face_forward, neg, to_world
 
 TAG = 3
 OPTIONS = Options(
@@ -70,7 +79,10 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
     p, ng, ns, u, v, dpdu, dpdv, shape = surface_interaction(
         scene, scene.shape_flags, o, d, t, prim, b1, b2
     )
-    n = face_forward(ng, neg(d))
+    ns = camera_surface_step(scene, shape, p, d, ns, dpdu, dpdv, u, v, prim, b1, b2,
+                             rx_o, rx_d, ry_o, ry_d, pixel).ns  # fmt: skip
+    n = face_forward(ns, neg(d))
+    ngf = face_forward(ng, neg(d))
     s, tt = coordinate_system(n)
     count = int(opts[SAMPLES])
     mode = int(opts[SAMPLING])
@@ -99,7 +111,9 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
         if w[2] <= 0.0:
             continue
         wi = to_world(w, s, tt, n)
-        origin = spawn_origin(p, n, wi)
+        if dot(wi, ngf) <= 0.0:
+            continue  # into the surface: occluded by it
+        origin = spawn_origin(p, ngf, wi)
         if not intersect_any(scene, origin, wi, 0.0, tmax):
             total += weight
     a = total / count

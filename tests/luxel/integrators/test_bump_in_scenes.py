@@ -120,3 +120,30 @@ def test_bad_bump_settings_name_the_material(tmp_path):
         _scene({"bump": str(height), "bump_method": "ddx"})
     with pytest.raises(LuxelError, match="ramp.exr"):
         _scene({"bump": str(tmp_path / "ramp.exr.missing")})
+
+
+@pytest.mark.parametrize("sampling", ["cosine", "uniform"])
+def test_ambient_occlusion_sees_the_bumped_normal(tmp_path, sampling):
+    # The hemisphere turns with the bumped normal, tilted by alpha from the plane's; the
+    # part of it below the plane is occluded by the plane itself. What stays visible is
+    # a tilted surface's view factor to the sky, (1 + cos alpha) / 2, not 1: the
+    # occlusion shows the relief (ao used the geometric normal before the surface step).
+    height, _, _ = _ramp(tmp_path)
+    cosine = sampling == "cosine"
+    spp, samples = (16, 256) if cosine else (32, 1024)
+    options = {"samples": samples, "sampling": sampling}
+    rays = 64 * spp * samples
+    # Per ray the estimate is V (cosine: Bernoulli) or 2 V cos(theta) (uniform, whose
+    # second moment is at most 4/3).
+    expected = 0.5 * (1.0 + EXPECTED[2])
+    var = expected * (1 - expected) if cosine else 4.0 / 3.0 - expected**2
+    sigma = math.sqrt(var / rays)
+    flat = luxel.render(_scene({}), spp=spp, integrator="ao", options=options)
+    if cosine:
+        np.testing.assert_array_equal(flat.pixels, 1.0)
+    else:
+        assert abs(flat.pixels.mean() - 1.0) < 5 * math.sqrt((1 / 3) / rays)
+    scene = _scene({"bump": str(height), "bump_scale": K})
+    image = luxel.render(scene, spp=spp, integrator="ao", options=options)
+    assert abs(image.pixels[..., 0].mean() - expected) < 5 * sigma
+    assert 1.0 - expected > 10 * sigma  # the test tells the two normals apart
