@@ -54,22 +54,8 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
     dim = bounce_dim(0)
     # ---- Light sampling ------------------------------------------------------------
     if not bsdf_is_delta(bsdf):
-        Ld = sample_direct(
-            scene,
-            p,
-            ng,
-            wo,
-            s,
-            tt,
-            ns,
-            bsdf,
-            skind,
-            seed,
-            pixel,
-            index,
-            spp,
-            dim,
-        )
+        Ld = sample_direct(scene, p, ng, wo, s, tt, ns, bsdf, skind, seed, pixel, index,
+                           spp, dim)  # fmt: skip
         L = (L[0] + Ld[0], L[1] + Ld[1], L[2] + Ld[2])
     # ---- BSDF sampling -------------------------------------------------------------
     uc = sample_1d(skind, seed, pixel, index, dim + 3, spp)

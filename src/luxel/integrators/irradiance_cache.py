@@ -116,10 +116,10 @@ from luxel.accel.traverse import intersect_closest
 from luxel.cameras.differentials import hit_differentials
 from luxel.cameras.perspective import camera_resolution, generate_ray
 from luxel.errors import LuxelError
+from luxel.integrators.bounce import bsdf_bounce
 from luxel.integrators.common import (
     bounce_dim,
     is_black,
-    sides_disagree,
     spawn_origin,
 )
 from luxel.integrators.irradiance_records import (
@@ -694,17 +694,10 @@ def li(scene, opts, aux, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index
                 # The BSDF sample below still runs, for the MIS half of direct light.
                 cached = True
         # ---- BSDF sampling ----------------------------------------------------------
-        uc = sample_1d(skind, seed, pixel, index, dim + 3, spp)
-        u1, u2 = sample_2d(skind, seed, pixel, index, dim + 4, spp)
-        wi_local, f, pdf, is_delta = bsdf_sample(bsdf, wo, uc, u1, u2)
-        if pdf == 0.0 or is_black(f):
+        wi, beta, pdf, specular = bsdf_bounce(bsdf, wo, s, tt, ns, ng, d, beta, skind,
+                                              seed, pixel, index, dim, spp)  # fmt: skip
+        if pdf == 0.0:
             break
-        wi = to_world(wi_local, s, tt, ns)
-        if sides_disagree(wi, neg(d), ng, wi_local, wo):
-            break
-        kf = abs(wi_local[2]) / pdf
-        beta = (beta[0] * f[0] * kf, beta[1] * f[1] * kf, beta[2] * f[2] * kf)
-        specular = is_delta
         prev_pdf = pdf
         prev_p = p
         # ---- Russian roulette (fallback paths only) ---------------------------------

@@ -29,21 +29,21 @@ from __future__ import annotations
 import numpy as np
 
 from luxel.accel.traverse import intersect_closest
+from luxel.integrators.bounce import bsdf_bounce
 from luxel.integrators.common import (
     bounce_dim,
     is_black,
-    sides_disagree,
     spawn_origin,
 )
 from luxel.integrators.nee import emitter_mis_weight, env_mis_weight, sample_direct
 from luxel.integrators.options import Option, Options, at_least, depth_limit
 from luxel.integrators.surface import surface_step
 from luxel.lights import area_Le, env_Le
-from luxel.materials import bsdf_is_delta, bsdf_sample
-from luxel.samplers import sample_1d, sample_2d
+from luxel.materials import bsdf_is_delta
+from luxel.samplers import sample_1d
 from luxel.shapes.interaction import surface_interaction
 from luxel.util.jit import device
-from luxel.util.vecmath import max_component, neg, to_world
+from luxel.util.vecmath import max_component, neg
 
 TAG = 5
 OPTIONS = Options(
@@ -134,35 +134,14 @@ def trace(scene, max_depth, rr_depth, min_depth, o, d, skind, seed, pixel, index
         dim = bounce_dim(depth - 1)
         # ---- Light sampling ---------------------------------------------------------
         if depth + 1 >= min_depth and not bsdf_is_delta(bsdf):
-            Ld = sample_direct(
-                scene,
-                p,
-                ng,
-                wo,
-                s,
-                tt,
-                ns,
-                bsdf,
-                skind,
-                seed,
-                pixel,
-                index,
-                spp,
-                dim,
-            )
+            Ld = sample_direct(scene, p, ng, wo, s, tt, ns, bsdf, skind, seed, pixel,
+                               index, spp, dim)  # fmt: skip
             L = (L[0] + beta[0] * Ld[0], L[1] + beta[1] * Ld[1], L[2] + beta[2] * Ld[2])
         # ---- BSDF sampling ----------------------------------------------------------
-        uc = sample_1d(skind, seed, pixel, index, dim + 3, spp)
-        u1, u2 = sample_2d(skind, seed, pixel, index, dim + 4, spp)
-        wi_local, f, pdf, is_delta = bsdf_sample(bsdf, wo, uc, u1, u2)
-        if pdf == 0.0 or is_black(f):
+        wi, beta, pdf, specular = bsdf_bounce(bsdf, wo, s, tt, ns, ng, d, beta, skind,
+                                              seed, pixel, index, dim, spp)  # fmt: skip
+        if pdf == 0.0:
             break
-        wi = to_world(wi_local, s, tt, ns)
-        if sides_disagree(wi, neg(d), ng, wi_local, wo):
-            break
-        k = abs(wi_local[2]) / pdf
-        beta = (beta[0] * f[0] * k, beta[1] * f[1] * k, beta[2] * f[2] * k)
-        specular = is_delta
         prev_pdf = pdf
         prev_p = p
         # ---- Russian roulette -------------------------------------------------------

@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numba
+import numpy as np
 from numba.core import types
 from numba.core.errors import TypingError
 from numba.extending import (
@@ -131,6 +132,30 @@ class Layout:
     def offset(self, name: str) -> int:
         """Where parameter ``name`` starts in the row."""
         return self._params[name].offset
+
+    def pack(self, **values: Any) -> np.ndarray:
+        """The row, ``(width,) float64``: each named parameter's value at its offset
+        (a number, or ``size`` numbers), every other cell 0.
+
+        Raises
+        ------
+        KeyError
+            A name the layout does not have.
+        ValueError
+            A value of the wrong size.
+        """
+        row = np.zeros(self.width)
+        for name, value in values.items():
+            if name not in self._params:
+                raise KeyError(f"the layout has no parameter {name!r}")
+            p = self._params[name]
+            cells = np.asarray(value, np.float64).reshape(-1)
+            if cells.size != p.size:
+                raise ValueError(
+                    f"parameter {name!r} takes {p.size} number(s), got {cells.size}"
+                )
+            row[p.offset : p.offset + p.size] = cells
+        return row
 
     @property
     def texturable(self) -> tuple[Param, ...]:

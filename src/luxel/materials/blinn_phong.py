@@ -171,14 +171,13 @@ class BlinnPhong:
 
     def params(self) -> np.ndarray:
         """The kernel row, ``(MAT_PARAMS,) float64``, laid out as the module documents."""
-        row = np.zeros(MAT_PARAMS)
-        row[DIFFUSE : DIFFUSE + 3] = self.diffuse
-        row[SPECULAR : SPECULAR + 3] = self.specular
-        row[EXPONENT] = self.exponent
-        row[NORM_FACTOR] = (
-            1.0 if self.normalization == "driscoll" else 1.0 / max_albedo(self.exponent)
+        exact = self.normalization != "driscoll"
+        return LAYOUT.pack(
+            diffuse=self.diffuse,
+            specular=self.specular,
+            exponent=self.exponent,
+            norm_factor=1.0 / max_albedo(self.exponent) if exact else 1.0,
         )
-        return row
 
 
 @device

@@ -182,19 +182,19 @@ class Conductor:
 
     def params(self) -> np.ndarray:
         """The kernel row, ``(MAT_PARAMS,) float64``, laid out as the module documents."""
-        row = np.zeros(MAT_PARAMS)
-        row[TINT : TINT + 3] = self.specular_reflectance
-        row[ETA : ETA + 3] = self.eta
-        row[K : K + 3] = self.k
         ax, ay = float(self.alpha_x or 0.0), float(self.alpha_y or 0.0)
         if max(ax, ay) >= SMOOTH_ALPHA:
             # A rough lobe with one zero axis would divide by zero in D (pbrt-v4 clamps
             # the same way in TrowbridgeReitzDistribution).
             ax, ay = max(ax, MIN_ALPHA), max(ay, MIN_ALPHA)
-        row[ALPHA_X] = ax
-        row[ALPHA_Y] = ay
-        row[DISTRIBUTION] = DISTRIBUTIONS[self.distribution]
-        return row
+        return LAYOUT.pack(
+            specular_reflectance=self.specular_reflectance,
+            eta=self.eta,
+            k=self.k,
+            alpha_x=ax,
+            alpha_y=ay,
+            distribution=DISTRIBUTIONS[self.distribution],
+        )
 
 
 @device

@@ -141,13 +141,13 @@ class Dielectric:
 
     def params(self) -> np.ndarray:
         """The kernel row, ``(MAT_PARAMS,) float64``, laid out as the module documents."""
-        row = np.zeros(MAT_PARAMS)
-        row[TRANSMITTANCE : TRANSMITTANCE + 3] = self.specular_transmittance
-        row[REFLECTANCE : REFLECTANCE + 3] = self.specular_reflectance
-        row[INT_IOR] = self.int_ior
-        row[EXT_IOR] = self.ext_ior
-        row[ETA] = self.eta
-        return row
+        return LAYOUT.pack(
+            specular_transmittance=self.specular_transmittance,
+            specular_reflectance=self.specular_reflectance,
+            int_ior=self.int_ior,
+            ext_ior=self.ext_ior,
+            eta=self.eta,
+        )
 
 
 @device

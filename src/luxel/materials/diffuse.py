@@ -57,7 +57,6 @@ class Diffuse:
     tag: ClassVar[int]  # set by the registration below
 
     def __post_init__(self) -> None:
-
         object.__setattr__(
             self, "reflectance", rgb("reflectance", self.reflectance, hi=1.0)
         )
@@ -70,9 +69,7 @@ class Diffuse:
 
     def params(self) -> np.ndarray:
         """The kernel row, ``(MAT_PARAMS,) float64``, laid out as the module documents."""
-        row = np.zeros(MAT_PARAMS)
-        row[REFLECTANCE : REFLECTANCE + 3] = self.reflectance
-        return row
+        return LAYOUT.pack(reflectance=self.reflectance)
 
 
 @device

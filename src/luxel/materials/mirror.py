@@ -58,7 +58,6 @@ class Mirror:
     tag: ClassVar[int]  # set by the registration below
 
     def __post_init__(self) -> None:
-
         object.__setattr__(
             self, "reflectance", rgb("reflectance", self.reflectance, hi=1.0)
         )
@@ -71,9 +70,7 @@ class Mirror:
 
     def params(self) -> np.ndarray:
         """The kernel row, ``(MAT_PARAMS,) float64``, laid out as the module documents."""
-        row = np.zeros(MAT_PARAMS)
-        row[REFLECTANCE : REFLECTANCE + 3] = self.reflectance
-        return row
+        return LAYOUT.pack(reflectance=self.reflectance)
 
 
 @device
