@@ -113,6 +113,10 @@ _PARALLEL_EPS = 1e-6
 _MATRIX_EPS = 1e-4
 
 
+#: Largest camera coordinate accepted (float32's range is ~3.4e38).
+MAX_COORDINATE = 1e30
+
+
 def _number(value: object, name: str) -> float:
     try:
         return float(value)  # type: ignore[arg-type]
@@ -131,6 +135,12 @@ def _vec3(value: object, name: str) -> Vec3:
         ) from None
     if len(v) != 3 or not all(math.isfinite(c) for c in v):
         raise LuxelError(f"{name} must be 3 finite numbers, got {value!r}", element=name)
+    if max(map(abs, v)) > MAX_COORDINATE:
+        # The camera's frame squares these (norms, cross products), and the kernels
+        # trace in float32: beyond this nothing about the view is representable.
+        raise LuxelError(
+            f"{name} must be within +-{MAX_COORDINATE:g}, got {value!r}", element=name
+        )
     return v  # type: ignore[return-value]
 
 

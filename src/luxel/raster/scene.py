@@ -364,8 +364,8 @@ def _shape_draw(shape: Shape, entry: MaterialEntry, method: str | None) -> Draw:
     uniforms["emission"] = emission
     uniforms["emit_twosided"] = 1 if shape.twosided else 0
     texture = None
-    if entry.texture is not None:
-        tex = entry.texture
+    tex = entry.base_texture
+    if tex is not None:
         texture = tex.texels
         h, w = texture.shape[:2]
         uniforms.update(

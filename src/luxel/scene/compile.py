@@ -189,7 +189,14 @@ def _texture_bindings(plugin, entry, where, name):
     base colour's texture first, then the others by name."""
     out = []
     if entry.texture is not None:
-        out.append((plugin.layout[plugin.traits["base"]], entry.texture))
+        base = plugin.traits["base"]
+        if base in entry.textures:
+            raise LuxelError(
+                f"parameter {base!r} is textured twice (as the base texture and by name)",
+                file=where,
+                element=f"material {name!r}",
+            )
+        out.append((plugin.layout[base], entry.texture))
     for key, texture in entry.textures.items():
         if key not in plugin.layout or not plugin.layout[key].texturable:
             valid = ", ".join(p.name for p in plugin.layout.texturable) or "none"

@@ -14,7 +14,9 @@ from typing import Any
 import numpy as np
 
 from luxel.cameras import PerspectiveCamera
+from luxel.errors import LuxelError
 from luxel.film.filters import BoxFilter, GaussianFilter, TentFilter
+from luxel.materials import MATERIALS
 from luxel.shapes.mesh import TriangleMesh
 from luxel.textures import ImageTexture
 from luxel.textures.bump import BumpMap
@@ -87,6 +89,34 @@ class MaterialEntry:
     texture: ImageTexture | None = None
     bump: BumpMap | None = None
     textures: dict[str, ImageTexture] = field(default_factory=dict)
+
+    @classmethod
+    def textured(
+        cls, material: Any, bump: BumpMap | None = None, **textures: ImageTexture | None
+    ) -> MaterialEntry:
+        """``material`` with the given parameters textured, by parameter name (the
+        importers' way: ``MaterialEntry.textured(Diffuse(), reflectance=tex)``); a
+        ``None`` texture leaves its parameter a constant."""
+        named = {k: t for k, t in textures.items() if t is not None}
+        return cls(material, bump=bump, textures=named)
+
+    @property
+    def base_texture(self) -> ImageTexture | None:
+        """The texture of the base colour (the plugin's ``base`` parameter), given as
+        ``texture`` or by name in ``textures``: what a preview that draws one colour
+        texture (the raster renderer) shows."""
+        if self.texture is not None:
+            return self.texture
+        try:
+            base = MATERIALS.of(self.material).traits.get("base")
+        except LuxelError:
+            return None
+        return self.textures.get(base) if base else None
+
+    @property
+    def texture_count(self) -> int:
+        """How many of its parameters are textured."""
+        return (self.texture is not None) + len(self.textures)
 
 
 @dataclass
@@ -165,7 +195,7 @@ class Scene:
             "materials": {
                 k: type(v.material).__name__ for k, v in self.materials.items()
             },
-            "textures": sum(1 for v in self.materials.values() if v.texture is not None),
+            "textures": sum(v.texture_count for v in self.materials.values()),
             "area_lights": [s.name for s in self.shapes if s.is_emitter],
             "other_lights": [type(light).__name__ for light in self.lights],
             "bounds": (lo.tolist(), hi.tolist()),

@@ -33,7 +33,7 @@ from dataclasses import replace
 import numpy as np
 
 from luxel.kernel.scene_data import SceneData
-from luxel.scene.model import MaterialEntry, Scene
+from luxel.scene.model import Scene
 from luxel.textures.bump import BUMP_HEIGHT, BUMP_METHODS
 
 __all__ = ["LABELS", "SCENE", "NONE", "bump_choices", "apply_to_scene", "apply_to_data",
@@ -103,7 +103,7 @@ def apply_to_scene(scene: Scene, choice: str) -> Scene:
                 bump = None
             elif bump.source == BUMP_HEIGHT:
                 bump = replace(bump, method=choice)
-        materials[name] = MaterialEntry(entry.material, entry.texture, bump)
+        materials[name] = replace(entry, bump=bump)
     return Scene(**{**scene.__dict__, "materials": materials})
 
 

@@ -317,3 +317,12 @@ def test_bad_matrices_raise(m):
 def test_thin_lens_from_matrix_needs_focus_distance():
     with pytest.raises(LuxelError, match="focus_distance"):
         PerspectiveCamera.from_matrix(np.eye(4), 40.0, lens_radius=0.1)
+
+
+@pytest.mark.parametrize("field", ["eye", "look_at", "up"])
+def test_coordinates_beyond_float_range_name_the_field(field):
+    # 1e200 squared overflows float64 in the camera's norms (a hypothesis find).
+    values = {"eye": (0.0, 0.0, 5.0), "look_at": (0.0, 0.0, 0.0), "up": (0.0, 1.0, 0.0)}
+    values[field] = (1e200, 0.0, 0.0)
+    with pytest.raises(LuxelError, match=f"{field} must be within"):
+        PerspectiveCamera(**values)

@@ -962,7 +962,7 @@ class _Loader:
     def _bsdf(self, node: _Node, p: _Params, kind: str) -> MaterialEntry:
         if kind == "diffuse":
             rgb, tex = p.color_or_texture("reflectance", 0.5, self)
-            return MaterialEntry(Diffuse(reflectance=rgb), tex)
+            return MaterialEntry.textured(Diffuse(reflectance=rgb), reflectance=tex)
         if kind in ("twosided", "bumpmap", "normalmap", "mask"):
             nested = p.children("bsdf")
             if not nested:
@@ -990,21 +990,22 @@ class _Loader:
         if kind in ("dielectric", "thindielectric", "roughdielectric"):
             int_ior = self._ior(p, "int_ior", "bk7")
             ext_ior = self._ior(p, "ext_ior", "air")
-            refl = p.color("specular_reflectance", 1.0)
-            trans, tex = p.color_or_texture("specular_transmittance", 1.0, self)
+            refl, refl_tex = p.color_or_texture("specular_reflectance", 1.0, self)
+            trans, trans_tex = p.color_or_texture("specular_transmittance", 1.0, self)
             if kind == "thindielectric":
                 node.warn("thin dielectric approximated by a smooth dielectric interface")
             if kind == "roughdielectric":
                 p.ignore("alpha", "alpha_u", "alpha_v", "distribution", "sample_visible")
                 node.warn("rough dielectric approximated by a smooth dielectric")
-            return MaterialEntry(
+            return MaterialEntry.textured(
                 Dielectric(
                     int_ior=int_ior,
                     ext_ior=ext_ior,
                     specular_reflectance=refl,
                     specular_transmittance=trans,
                 ),
-                tex,
+                specular_reflectance=refl_tex,
+                specular_transmittance=trans_tex,
             )
         if kind in ("plastic", "roughplastic"):
             return self._plastic(node, p, kind)
@@ -1042,7 +1043,7 @@ class _Loader:
         if eta is None and k is None and preset == "none":
             # Mitsuba's "none": eta 0, k 1, a perfect mirror.
             if alpha_x == 0.0 and alpha_y == 0.0:
-                return MaterialEntry(Mirror(reflectance=spec), tex)
+                return MaterialEntry.textured(Mirror(reflectance=spec), reflectance=tex)
             # luxel needs eta > 0; with eta = 1e-4, k = 1, F = 1 to 4 digits.
             eta, k = (1e-4,) * 3, (1.0,) * 3
         if preset != "none" and eta is None:
@@ -1055,7 +1056,7 @@ class _Loader:
                 )
         if eta is not None and k is None or k is not None and eta is None:
             raise node.error("give both eta and k, or neither")
-        return MaterialEntry(
+        return MaterialEntry.textured(
             Conductor(
                 material="Cu" if preset == "none" else preset,
                 eta=eta,
@@ -1066,7 +1067,7 @@ class _Loader:
                 specular_reflectance=spec,
                 distribution=distribution,
             ),
-            tex,
+            specular_reflectance=tex,
         )
 
     def _plastic(self, node: _Node, p: _Params, kind: str) -> MaterialEntry:
@@ -1095,7 +1096,7 @@ class _Loader:
             f"specular={_fmt(ks)}, exponent={exponent:.4g})"
         )
         material = BlinnPhong(diffuse=kd, specular=ks, exponent=max(exponent, 0.0))
-        return MaterialEntry(material, tex)
+        return MaterialEntry.textured(material, diffuse=tex)
 
     @staticmethod
     def _bitmap_uv(node: _Node, m: np.ndarray):

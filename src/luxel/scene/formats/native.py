@@ -448,10 +448,10 @@ def _shapes(
                             part.material.normal_texture,
                             scale=part.material.normal_scale,
                         )
-                    scene.materials[part_material] = MaterialEntry(
+                    scene.materials[part_material] = MaterialEntry.textured(
                         Diffuse(reflectance=tuple(min(1.0, max(0.0, c)) for c in color)),
-                        tex,
                         bump,
+                        reflectance=tex,
                     )
             part_common = dict(common)
             if (

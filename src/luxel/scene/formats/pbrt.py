@@ -1034,7 +1034,7 @@ class _Loader:
             return None
         if kind == "diffuse":
             rgb, tex = self._color(d, p, "reflectance", (0.5, 0.5, 0.5))
-            return MaterialEntry(Diffuse(reflectance=rgb), tex)
+            return MaterialEntry.textured(Diffuse(reflectance=rgb), reflectance=tex)
         if kind == "conductor":
             ax, ay = self._roughness(d, p)
             metal, eta, k = self._conductor_ior(d, p)
@@ -1080,13 +1080,13 @@ class _Loader:
                 f"{1.0 - f0:.3f}, specular {f0:.3f} from eta {coat_eta:g}, exponent "
                 f"{exponent:.4g} from alpha {alpha:.3g}; no layer interreflection)",
             )
-            return MaterialEntry(
+            return MaterialEntry.textured(
                 BlinnPhong(
                     diffuse=diffuse,  # type: ignore[arg-type]
                     specular=(f0, f0, f0),
                     exponent=exponent,
                 ),
-                tex,
+                diffuse=tex,
             )
         raise self._error(d, f'unsupported material type "{kind}"')
 

@@ -460,8 +460,8 @@ def test_bitmap_texture(tmp_path):
         'name="reflectance"><string name="filename" value="t.exr"/>'
         '<string name="filter_type" value="nearest"/></texture></bsdf>',
     )
-    assert entry.texture.filter == "nearest"
-    np.testing.assert_allclose(entry.texture.texels, img)
+    assert entry.base_texture.filter == "nearest"
+    np.testing.assert_allclose(entry.base_texture.texels, img)
     fails(
         tmp_path,
         '<shape type="cube"><bsdf type="diffuse"><texture type="bitmap" '
@@ -484,8 +484,8 @@ def test_bitmap_to_uv(tmp_path):
         "</texture></bsdf>",
     )
     # to_uv = T(0.5, 0.25) S(4, 2): tu = 0.5, tv = 0.25; luxel's dv = 1 - sv - tv.
-    assert entry.texture.uv_scale == (4.0, 2.0)
-    assert entry.texture.uv_offset == pytest.approx((0.5, 1.0 - 2.0 - 0.25))
+    assert entry.base_texture.uv_scale == (4.0, 2.0)
+    assert entry.base_texture.uv_offset == pytest.approx((0.5, 1.0 - 2.0 - 0.25))
 
 
 def test_uvs_follow_mitsuba_top_down_convention(tmp_path):
@@ -504,7 +504,7 @@ def test_checkerboard(tmp_path):
         'value="0"/><transform name="to_uv"><scale x="2" y="1"/></transform>'
         "</texture></bsdf>",
     )
-    tex = entry.texture
+    tex = entry.base_texture
     assert (tex.width, tex.height) == (4, 2)
     # Mitsuba's cell (0, 0) at uv (0, 0), v = 0 at the top: luxel's top-left texel.
     np.testing.assert_allclose(tex.texels[0, 0], 1.0)
@@ -645,3 +645,40 @@ def test_cornell_box_matches_bundled_scene(assets):
     a = luxel.render(xml, spp=16, seed=1).pixels.mean(axis=(0, 1))
     b = luxel.render(ref, spp=16, seed=1).pixels.mean(axis=(0, 1))
     np.testing.assert_allclose(a, b, rtol=0.01)
+
+
+def test_textures_go_to_the_parameters_they_name(tmp_path):
+    # A dielectric's two texturable colours each keep their own texture, by name, and
+    # the compiled scene binds each to its own cells of the row.
+    from luxel.io.images import write_image
+    from luxel.materials.dielectric import LAYOUT
+    from luxel.scene.compile import compile_scene
+
+    write_image(tmp_path / "r.exr", np.full((2, 2, 3), 0.25, np.float32))
+    write_image(tmp_path / "t.exr", np.full((2, 2, 3), 0.75, np.float32))
+    bitmap = (
+        '<texture type="bitmap" name="{}"><string name="filename" value="{}"/></texture>'
+    )
+    entry = material(
+        tmp_path,
+        '<bsdf type="dielectric">'
+        + bitmap.format("specular_reflectance", "r.exr")
+        + bitmap.format("specular_transmittance", "t.exr")
+        + "</bsdf>",
+    )
+    assert set(entry.textures) == {"specular_reflectance", "specular_transmittance"}
+    np.testing.assert_allclose(entry.textures["specular_reflectance"].texels, 0.25)
+    np.testing.assert_allclose(entry.textures["specular_transmittance"].texels, 0.75)
+    scene = luxel.scene_from_dict(
+        {
+            "materials": {"glass": {"type": "dielectric"}},
+            "shapes": [{"type": "sphere", "material": "glass"}],
+        }
+    )
+    scene.materials["glass"] = entry
+    data = compile_scene(scene)
+    bound = {int(offset) for _, offset, _ in data.tex_bind}
+    assert bound == {
+        LAYOUT.offset("specular_reflectance"),
+        LAYOUT.offset("specular_transmittance"),
+    }

@@ -476,11 +476,11 @@ def test_textures(tmp_path: Path) -> None:
             + 'Material "diffuse" "texture reflectance" "lin"\n'
             + QUAD,
         )
-    assert np.allclose(m[0].texture.texels[..., 0], 1.0)
-    assert np.allclose(m[1].texture.texels[..., 0], 0.5)
-    assert m[2].texture is None and m[2].material.reflectance == (0.1, 0.2, 0.3)
-    assert m[3].texture is None and m[3].material.reflectance == (0.5, 0.5, 0.5)
-    assert np.allclose(m[4].texture.texels[..., 0], 1.0)
+    assert np.allclose(m[0].base_texture.texels[..., 0], 1.0)
+    assert np.allclose(m[1].base_texture.texels[..., 0], 0.5)
+    assert m[2].base_texture is None and m[2].material.reflectance == (0.1, 0.2, 0.3)
+    assert m[3].base_texture is None and m[3].material.reflectance == (0.5, 0.5, 0.5)
+    assert np.allclose(m[4].base_texture.texels[..., 0], 1.0)
 
 
 def test_imagemap_uv_mapping(tmp_path: Path) -> None:
@@ -493,8 +493,8 @@ def test_imagemap_uv_mapping(tmp_path: Path) -> None:
         '"float uscale" 4 "float vscale" 2 "float udelta" 0.5 "float vdelta" -0.25\n'
         'Material "diffuse" "texture reflectance" "t"\n' + QUAD,
     )
-    assert entry.texture.uv_scale == (4.0, 2.0)
-    assert entry.texture.uv_offset == (0.5, -0.25)
+    assert entry.base_texture.uv_scale == (4.0, 2.0)
+    assert entry.base_texture.uv_offset == (0.5, -0.25)
 
 
 def test_checkerboard(tmp_path: Path) -> None:
@@ -508,7 +508,7 @@ def test_checkerboard(tmp_path: Path) -> None:
     from luxel.textures import texture_lookup
     from luxel.textures.image import build_texture_table
 
-    texels, info = build_texture_table([entry.texture])
+    texels, info = build_texture_table([entry.base_texture])
     assert texture_lookup(texels, info, 0, 0.1, 0.1)[0] == 1.0  # cell (0, 0): tex1
     assert texture_lookup(texels, info, 0, 0.35, 0.1)[0] == 0.0
 
