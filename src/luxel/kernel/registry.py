@@ -34,8 +34,9 @@ from __future__ import annotations
 import hashlib
 import inspect
 import sys
-from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import MISSING, dataclass, field
+from dataclasses import fields as dataclass_fields
 from typing import Any
 
 import numba
@@ -322,6 +323,77 @@ class Registry:
             return self._by_class[cls]
         except KeyError:
             raise LuxelError(f"unknown {self.family} type {cls.__name__}") from None
+
+    def make(
+        self,
+        name: str,
+        fields: Mapping[str, Any],
+        *,
+        names: Sequence[str] | None = None,
+        file: Any = None,
+        element: str | None = None,
+    ) -> Any:
+        """A plugin's Python object built from a scene file's values: ``cls(**fields)``
+        with lists as tuples, after checking the type name and the keys.
+
+        Parameters
+        ----------
+        name : str
+            The plugin's type name.
+        fields : mapping of str to value
+            Its keys (``"type"`` excluded); the class validates the values.
+        names : sequence of str, optional
+            The type names a scene file may use here (default: every plugin's).
+        file, element : optional
+            Where the values come from, for error messages.
+
+        Raises
+        ------
+        LuxelError
+            An unknown type or key (the valid ones are listed), or the class's own
+            one-line complaint about a value.
+        """
+        allowed = list(self._by_name) if names is None else list(names)
+        if name not in allowed:
+            raise LuxelError(
+                f"unknown {self.family} type {name!r}; valid types: {', '.join(allowed)}",
+                file=file,
+                element=element,
+            )
+        cls = self._by_name[name].cls
+        valid = [f.name for f in dataclass_fields(cls)]
+        unknown = sorted(set(fields) - set(valid))
+        if unknown:
+            raise LuxelError(
+                f"unknown key{'s' if len(unknown) > 1 else ''} "
+                f"{', '.join(repr(k) for k in unknown)} for {self.family} type "
+                f"{name!r}; valid keys: {', '.join(valid)}",
+                file=file,
+                element=element,
+            )
+        values = {k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()}
+        try:
+            return cls(**values)
+        except LuxelError as err:
+            where = ", ".join(e for e in (element, err.element) if e) or None
+            raise LuxelError(err.problem, file=file, element=where) from None
+        except TypeError as err:  # a required key is missing
+            missing = [
+                f.name
+                for f in dataclass_fields(cls)
+                if f.name not in values
+                and f.default is MISSING
+                and f.default_factory is MISSING
+                and f.init
+            ]
+            if not missing:
+                raise
+            raise LuxelError(
+                f"{self.family} type {name!r} needs "
+                f"{', '.join(repr(k) for k in missing)}",
+                file=file,
+                element=element,
+            ) from err
 
     def classes(self) -> dict[str, type]:
         """Type name -> class, in registration order."""

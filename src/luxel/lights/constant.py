@@ -29,10 +29,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from luxel.errors import LuxelError
 from luxel.kernel.registry import Layout, Param
 from luxel.kernel.scene_data import LIGHT_PARAMS, NO_NORMAL
 from luxel.lights.light import CompiledLight, LightContext, register_light
+from luxel.lights.validation import nonnegative, vec3
 from luxel.util.color import luminance
 from luxel.util.jit import device
 from luxel.util.sampling import INV_4PI, sample_uniform_sphere
@@ -70,25 +70,10 @@ class ConstantEnvironment:
     scale: float = 1.0
 
     def __post_init__(self) -> None:
-        element = "constant environment"
-        try:
-            a = np.asarray(self.radiance, dtype=np.float64)
-        except (TypeError, ValueError):
-            a = np.full(1, np.nan)
-        if a.shape != (3,) or not np.all(np.isfinite(a)) or np.any(a < 0.0):
-            raise LuxelError(
-                "radiance must be three finite non-negative numbers", element=element
-            )
-        object.__setattr__(self, "radiance", (float(a[0]), float(a[1]), float(a[2])))
-        try:
-            s = float(self.scale)
-        except (TypeError, ValueError):
-            s = math.nan
-        if not math.isfinite(s) or s < 0.0:
-            raise LuxelError(
-                "scale must be a finite non-negative number", element=element
-            )
-        object.__setattr__(self, "scale", s)
+        radiance = vec3(self.radiance, "constant environment.radiance", nonneg=True)
+        object.__setattr__(self, "radiance", radiance)
+        scale = nonnegative(self.scale, "constant environment.scale")
+        object.__setattr__(self, "scale", scale)
 
 
 def compile_constant(

@@ -12,9 +12,14 @@ __all__ = ["vec3", "nonnegative", "unit_vector"]
 
 
 def vec3(value: object, element: str, *, nonneg: bool) -> tuple[float, float, float]:
-    """Three finite numbers (non-negative with ``nonneg``), as a tuple of floats."""
+    """Three finite numbers (non-negative with ``nonneg``), as a tuple of floats.
+
+    A non-negative triple is a colour, and one number given for it is grey (as scene
+    files write ``intensity = 5``)."""
     try:
         a = np.asarray(value, dtype=np.float64)
+        if nonneg and a.shape == ():
+            a = np.full(3, a)
     except (TypeError, ValueError):
         a = np.full(1, np.nan)
     if a.shape != (3,) or not np.all(np.isfinite(a)) or nonneg and np.any(a < 0.0):

@@ -33,11 +33,9 @@ Python side
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import fields as dataclass_fields
 from os import PathLike
 from typing import Any
 
-from luxel.errors import LuxelError
 from luxel.materials.blinn_phong import MAT_BLINN_PHONG, BlinnPhong
 from luxel.materials.bsdf import (
     BSDF,
@@ -116,26 +114,4 @@ def make_material(
         For an unknown type or key (the valid ones are listed), a value of the wrong type
         or out of range.
     """
-    if type_name not in MATERIALS:
-        raise LuxelError(
-            f"unknown material type {type_name!r}; valid types: "
-            f"{', '.join(MATERIALS.names())}",
-            file=file,
-            element=element,
-        )
-    cls = MATERIALS[type_name].cls
-    valid = [f.name for f in dataclass_fields(cls)]
-    unknown = sorted(set(fields) - set(valid))
-    if unknown:
-        raise LuxelError(
-            f"unknown key{'s' if len(unknown) > 1 else ''} "
-            f"{', '.join(repr(k) for k in unknown)} for material type {type_name!r}; "
-            f"valid keys: {', '.join(valid)}",
-            file=file,
-            element=element,
-        )
-    values = {k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()}
-    try:
-        return cls(**values)
-    except LuxelError as err:
-        raise LuxelError(err.problem, file=file, element=element) from None
+    return MATERIALS.make(type_name, fields, file=file, element=element)

@@ -25,13 +25,7 @@ from luxel.film.filters import make_filter
 from luxel.integrators import INTEGRATORS
 from luxel.io.images import read_image
 from luxel.io.meshes import load_mesh
-from luxel.lights import (
-    ConstantEnvironment,
-    DirectionalLight,
-    ImageEnvironment,
-    PointLight,
-    SpotLight,
-)
+from luxel.lights import LIGHTS, ImageEnvironment
 from luxel.materials import MATERIALS, Diffuse, make_material
 from luxel.samplers import SAMPLERS
 from luxel.scene.model import MaterialEntry, RenderSettings, Scene, Shape
@@ -483,18 +477,9 @@ def _light(index: int, data: Any, base_dir: Path, source: str | None) -> Any:
     t = _Table(data, f"lights[{index}]", source)
     kind = t.string("type")
     try:
-        if kind == "point":
-            light = PointLight(
-                position=t.vector("position"),
-                intensity=t.vector("intensity", default=[1.0, 1.0, 1.0]),
-                scale=t.number("scale", 1.0),
-            )
-        elif kind == "constant":
-            light = ConstantEnvironment(
-                radiance=t.vector("radiance", default=[1.0, 1.0, 1.0]),
-                scale=t.number("scale", 1.0),
-            )
-        elif kind == "envmap":
+        if kind == "envmap":
+            # Its image is a file beside the scene and its transform a matrix: read
+            # here. Every other light is its class built from the table's keys.
             path = _resolve(base_dir, t.string("file"), t, "file")
             m = _transform(t.get("transform"), t)
             light = ImageEnvironment(
@@ -502,27 +487,10 @@ def _light(index: int, data: Any, base_dir: Path, source: str | None) -> Any:
                 scale=t.number("scale", 1.0),
                 to_world=m[:3, :3].copy(),
             )
-        elif kind == "directional":
-            light = DirectionalLight(
-                direction=t.vector("direction"),
-                irradiance=t.vector("irradiance", default=[1.0, 1.0, 1.0]),
-                scale=t.number("scale", 1.0),
-            )
-        elif kind == "spot":
-            light = SpotLight(
-                position=t.vector("position"),
-                direction=t.vector("direction"),
-                intensity=t.vector("intensity", default=[1.0, 1.0, 1.0]),
-                cone_angle=t.number("cone_angle", 30.0),
-                falloff_start=t.number("falloff_start", 25.0),
-                scale=t.number("scale", 1.0),
-            )
         else:
-            raise t.error(
-                f"unknown light type {kind!r} (use point, spot, directional, constant, "
-                "envmap)",
-                "type",
-            )
+            # Area lights are emitting shapes ("emission" on a shape), not entries here.
+            kinds = [p.name for p in LIGHTS if p.traits.get("role") != "area"]
+            light = LIGHTS.make(kind, t.rest(), names=kinds, element=t.element)
     except LuxelError as err:
         if err.file is None:
             raise LuxelError(

@@ -272,3 +272,26 @@ def test_spot_and_directional_lights_in_the_native_format():
                 ],
             }
         )
+
+
+def test_lights_are_built_from_the_registry_by_name():
+    # Every registered light but the area light (an emitting shape) may be written in
+    # [[lights]]; its keys are its class's fields, checked by name.
+    from luxel.lights import LIGHTS
+
+    with pytest.raises(
+        LuxelError, match=r"unknown light type 'area'; valid types: "
+    ) as e:
+        luxel.scene_from_dict({"lights": [{"type": "area"}]})
+    listed = str(e.value).split("valid types: ")[1].split(", ")
+    assert set(listed) == {p.name for p in LIGHTS} - {"area"}
+    with pytest.raises(LuxelError, match="light type 'point' needs 'position'"):
+        luxel.scene_from_dict({"lights": [{"type": "point"}]})
+    with pytest.raises(LuxelError, match=r"lights\[0\], point light.intensity: must be"):
+        luxel.scene_from_dict(
+            {
+                "lights": [
+                    {"type": "point", "position": [0, 1, 0], "intensity": [1, -1, 0]}
+                ]
+            }
+        )
