@@ -26,6 +26,7 @@ from luxel.rendering.session import RenderRequest, Runner, run
 from luxel.samplers import SAMPLERS
 from luxel.scene.compile import compile_scene
 from luxel.scene.model import Scene
+from luxel.util.limits import MAX_SIDE, MAX_SPP, SEED_RANGE, integer
 
 __all__ = ["render"]
 
@@ -147,26 +148,25 @@ def render(
     if spp is None:
         # Time-limited renders are bounded by the clock, not by the scene's spp.
         spp = TIME_LIMITED_SPP if time_limit is not None else settings.spp
-    if spp <= 0:
-        raise LuxelError(f"spp must be positive, got {spp}")
-    if pass_spp <= 0:
-        raise LuxelError(f"pass size must be positive, got {pass_spp} spp")
-    if tiles < 1:
-        raise LuxelError(f"tiles must be >= 1, got {tiles}")
+    # Integers are integers, within the documented limits (luxel.util.limits), before
+    # anything is compiled or allocated.
+    spp = integer(spp, "spp", 1, MAX_SPP)
+    pass_spp = integer(pass_spp, "pass size (spp)", 1, MAX_SPP)
+    tiles = integer(tiles, "tiles", 1, MAX_SIDE)
     if workers is not None and scheduler is not None:
         raise LuxelError("give workers (a local cluster) or a scheduler, not both")
     if tiles != 1 and workers is None and scheduler is None:
         raise LuxelError("tiles split a cluster's tasks: give workers or a scheduler")
-    if workers is not None and workers < 1:
-        raise LuxelError(f"workers must be >= 1, got {workers}")
-    seed = settings.seed if seed is None else seed
+    if workers is not None:
+        workers = integer(workers, "workers", 1, 4096)
+    seed = integer(settings.seed if seed is None else seed, "seed", *SEED_RANGE)
     sampler_name = sampler or settings.sampler
     if sampler_name not in SAMPLERS:
         raise LuxelError(f"unknown sampler {sampler_name!r} (use {', '.join(SAMPLERS)})")
     if resolution is not None:
         w, h = resolution
-        if w <= 0 or h <= 0:
-            raise LuxelError(f"resolution must be positive, got {w}x{h}")
+        w = integer(w, "resolution width", 1, MAX_SIDE)
+        h = integer(h, "resolution height", 1, MAX_SIDE)
         if tuple(resolution) != tuple(scene.camera.resolution):
             camera = scene.camera.with_resolution((w, h))
             scene = Scene(**{**scene.__dict__, "camera": camera})
@@ -194,8 +194,7 @@ def render(
     fparams = scene.filter.params()
     previous_threads = numba.get_num_threads()
     if threads is not None:
-        if threads < 1:
-            raise LuxelError(f"threads must be >= 1, got {threads}")
+        threads = integer(threads, "threads", 1, 1 << 16)
         numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
 
     runner: Runner = render_locally

@@ -83,6 +83,7 @@ import numpy as np
 from luxel.errors import LuxelError
 from luxel.kernel.scene_data import CAMERA_PARAMS
 from luxel.util.jit import device
+from luxel.util.limits import MAX_PIXELS, MAX_SIDE
 from luxel.util.sampling import sample_uniform_disk_concentric
 from luxel.util.vecmath import add, madd, normalize, sub
 
@@ -189,6 +190,12 @@ class PerspectiveCamera:
         if width <= 0 or height <= 0:
             raise LuxelError(
                 f"resolution must be positive, got {self.resolution!r}",
+                element="resolution",
+            )
+        if max(width, height) > MAX_SIDE or width * height > MAX_PIXELS:
+            raise LuxelError(
+                f"resolution {width}x{height} is beyond the limits ({MAX_SIDE} pixels "
+                f"a side, {MAX_PIXELS} pixels in all)",
                 element="resolution",
             )
         put(self, "resolution", (width, height))

@@ -12,7 +12,7 @@ import json
 import sys
 from pathlib import Path
 
-from luxel.commands.argtypes import positive_int, resolution
+from luxel.commands.argtypes import finite_float, positive_int, resolution
 from luxel.textures.bump import BUMP_METHODS
 
 __all__ = ["add_parser", "run"]
@@ -75,7 +75,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     )
     r.add_argument(
         "--exposure",
-        type=float,
+        type=finite_float,
         default=None,
         metavar="STOPS",
         help="PNG exposure in stops (default: the scene's)",

@@ -15,6 +15,7 @@ from typing import Any
 from luxel.commands.argtypes import (
     crop,
     define,
+    finite_float,
     option,
     pixel,
     positive_float,
@@ -204,7 +205,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     )
     r.add_argument(
         "--exposure",
-        type=float,
+        type=finite_float,
         default=None,
         help="exposure in stops applied to PNG output; default: the scene's",
     )

@@ -7,7 +7,7 @@ import argparse
 import sys
 from typing import Any
 
-from luxel.commands.argtypes import define, positive_int, resolution
+from luxel.commands.argtypes import define, finite_float, positive_int, resolution
 from luxel.commands.common import usage_error
 
 __all__ = ["add_parser", "run"]
@@ -59,7 +59,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     )
     w.add_argument(
         "--exposure",
-        type=float,
+        type=finite_float,
         default=None,
         help="starting display exposure in stops (the panel's slider, -8 to 8); "
         "default: the scene's",

@@ -176,3 +176,25 @@ def test_compiling_message_on_a_cold_kernel_cache_only(tmp_path):
     cold, warm = (run.stderr for run in runs)
     assert "Compiling kernels" in cold
     assert "Compiling kernels" not in warm and "albedo, 1 spp, 4x4" in warm
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--exposure", "nan"], "must be finite"),
+        (["--spp", "99999999999999999999"], "spp must be in [1, "),
+        (["--seed", str(2**64)], "seed must be in ["),
+        (["--resolution", "1000000000x1000000000"], "resolution width must be in"),
+        (["--resolution", "9" * 400 + "x8"], "resolution width must be in"),
+    ],
+)
+def test_absurd_numbers_are_one_line_errors(tmp_path, capsys, args, message):
+    out = tmp_path / "out.png"
+    try:
+        code = main(["render", "-q", "--no-exr", "-o", str(out), *args])
+    except SystemExit as stop:  # an option's own type refused it, in argparse
+        code = stop.code
+    assert code == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and message in err and len(err) < 200
+    assert not out.exists()

@@ -1,0 +1,59 @@
+"""Documented limits on the numbers a scene, an option or the Python API may give.
+
+Every entry point checks the values it reads against these before anything is allocated
+or compiled, so that an absurd number (``spp = 99999999999999999999``, a 1e9 x 1e9
+film) is a one-line :class:`~luxel.errors.LuxelError` naming the value and the limit,
+not an overflow deep inside numpy or Numba. The limits are far above what a render on
+one machine can use and far below what would overflow the kernels' integer types.
+"""
+
+from __future__ import annotations
+
+import operator
+
+from luxel.errors import LuxelError
+
+__all__ = ["MAX_SIDE", "MAX_PIXELS", "MAX_SPP", "SEED_RANGE", "integer"]
+
+#: Longest side of a film in pixels.
+MAX_SIDE = 65536
+#: Most pixels in one film: 2^28 (16384 x 16384); the film's running sums take
+#: 32 bytes a pixel, 8 GiB at this size.
+MAX_PIXELS = 1 << 28
+#: Most samples per pixel: sample indices are 32-bit inside the samplers' hashes.
+MAX_SPP = (1 << 31) - 1
+#: Seeds are 64-bit signed integers in the kernels.
+SEED_RANGE = (-(1 << 63), (1 << 63) - 1)
+
+
+def integer(
+    value: object,
+    name: str,
+    lo: int,
+    hi: int,
+    *,
+    file: object = None,
+    element: str | None = None,
+) -> int:
+    """``value`` as an int in ``[lo, hi]``, or a one-line LuxelError naming ``name``.
+
+    Accepts Python and numpy integers, not bools or floats (``spp=2.5`` is an error,
+    not 2 samples).
+    """
+    if isinstance(value, bool):
+        raise LuxelError(f"{name} must be an integer, got {value!r}", file=file,
+                         element=element)  # fmt: skip
+    try:
+        n = operator.index(value)  # type: ignore[arg-type]
+    except TypeError:
+        raise LuxelError(
+            f"{name} must be an integer, got {value!r}", file=file, element=element
+        ) from None
+    if not lo <= n <= hi:
+        shown = (
+            str(n) if len(str(n)) <= 24 else f"{str(n)[:20]}... ({len(str(n))} digits)"
+        )
+        raise LuxelError(
+            f"{name} must be in [{lo}, {hi}], got {shown}", file=file, element=element
+        )
+    return n
