@@ -645,12 +645,35 @@ class _GltfReader:
 
     # ---- raw data ----
 
-    def _uri(self, uri: str) -> bytes:
+    def _uri(self, uri: str, element: str) -> bytes:
+        """The bytes a buffer's or image's ``uri`` names: a data URI, or a file in the
+        asset's folder. glTF writes references relative to the asset (spec 2.8), so
+        one that is absolute (a scheme, a host, a rooted path) or climbs out of the
+        folder is refused rather than read: an asset must not reach files beside it.
+        """
+        from urllib.parse import unquote, urlsplit
+
         if uri.startswith("data:"):
             return base64.b64decode(uri.split(",", 1)[1])
-        from urllib.parse import unquote
-
-        file = self.path.parent / unquote(uri)
+        shown = uri if len(uri) <= 60 else uri[:57] + "..."
+        parts = urlsplit(uri)
+        rel = unquote(parts.path)
+        if parts.scheme or parts.netloc or rel.startswith(("/", "\\")):
+            raise LuxelError(
+                f"uri {shown!r} is absolute: glTF assets name their files relative to "
+                "the asset, and luxel reads only those",
+                file=self.path,
+                element=element,
+            )
+        folder = self.path.parent.resolve()
+        file = (folder / rel).resolve()
+        if not file.is_relative_to(folder):
+            raise LuxelError(
+                f"uri {shown!r} leaves the asset's folder: luxel reads only files "
+                "inside it",
+                file=self.path,
+                element=element,
+            )
         if not file.is_file():
             raise LuxelError("referenced file not found", file=file)
         return file.read_bytes()
@@ -659,7 +682,7 @@ class _GltfReader:
         if i not in self._buffers:
             b = self.doc["buffers"][i]
             if "uri" in b:
-                self._buffers[i] = self._uri(b["uri"])
+                self._buffers[i] = self._uri(b["uri"], f"buffers[{i}]")
             elif self.glb_bin is not None:
                 self._buffers[i] = self.glb_bin
             else:
@@ -709,7 +732,7 @@ class _GltfReader:
             raw = (
                 self.view(img["bufferView"])
                 if "bufferView" in img
-                else self._uri(img["uri"])
+                else self._uri(img["uri"], f"images[{source}]")
             )
             # Base colour textures are sRGB (spec 3.9.2), normal textures plain data.
             texels = decode_image(raw, srgb=srgb)

@@ -212,6 +212,32 @@ def test_gltf_transforms_winding_and_material(tmp_path):
     np.testing.assert_allclose(mat.base_color_texture[0, 0], expected, rtol=1e-6)
 
 
+@pytest.mark.parametrize(
+    "uri",
+    ["../outside.bin", "sub/../../outside.bin", "/etc/passwd", "file:///etc/passwd",
+     "http://example.com/b.bin", "%2E%2E/outside.bin"],
+)  # fmt: skip
+def test_gltf_uris_outside_the_asset_are_refused(tmp_path, uri):
+    # glTF references its files relative to the asset; one that is absolute or climbs
+    # out of the asset's folder is refused, naming the buffer, and nothing is read.
+    buf = io.BytesIO()
+    PILImage.new("RGB", (2, 2), (255, 128, 0)).save(buf, format="PNG")
+    doc = _gltf_doc(buf.getvalue())
+    blob = base64.b64decode(doc["buffers"][0]["uri"].split(",", 1)[1])
+    (tmp_path / "outside.bin").write_bytes(blob)  # the file it must not reach
+    (tmp_path / "asset").mkdir()
+    doc["buffers"][0]["uri"] = uri
+    (tmp_path / "asset" / "s.gltf").write_text(json.dumps(doc))
+    with pytest.raises(LuxelError, match=r"is absolute|leaves the asset's folder") as e:
+        load_mesh(tmp_path / "asset" / "s.gltf")
+    assert e.value.element == "buffers[0]"
+    # The same buffer beside the asset loads.
+    (tmp_path / "asset" / "b.bin").write_bytes(blob)
+    doc["buffers"][0]["uri"] = "b.bin"
+    (tmp_path / "asset" / "s.gltf").write_text(json.dumps(doc))
+    assert len(load_mesh(tmp_path / "asset" / "s.gltf")) == 2
+
+
 # ---- shared assets -------------------------------------------------------------------
 
 

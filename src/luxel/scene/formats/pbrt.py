@@ -517,6 +517,12 @@ class _Stream:
         raise bad("wavelength/value pairs or a spectrum name", raw[0])
 
 
+def _is_scene_file(path: Path) -> bool:
+    """Whether ``path`` is named as a pbrt scene file (``.pbrt``), whose text an error
+    may quote."""
+    return path.suffix.lower() == ".pbrt"
+
+
 def parse_pbrt(text: str, file: str | Path = "<string>") -> list[Directive]:
     """Parse pbrt-v4 text into directives (``Include`` is left to the loader).
 
@@ -642,7 +648,20 @@ class _Loader:
             ) from None
         except (OSError, UnicodeDecodeError) as err:
             raise LuxelError(f"cannot read file ({err})", file=path) from None
-        for d in parse_pbrt(text, path):
+        try:
+            directives = list(parse_pbrt(text, path))
+        except LuxelError as err:
+            if directive is None or _is_scene_file(path):
+                raise
+            # An Include of something that is not a scene file (a key, /etc/passwd):
+            # the syntax error would quote its text, so say only where it failed.
+            raise LuxelError(
+                f"{err.element or 'its text'} is not pbrt-v4 syntax (an included file "
+                "that is not a .pbrt file: its contents are not shown)",
+                file=path,
+                element=f"included from {directive.file}, line {directive.line}",
+            ) from None
+        for d in directives:
             self._directive(d)
 
     def _where(self, d: Directive) -> str:

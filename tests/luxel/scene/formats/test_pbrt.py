@@ -316,6 +316,30 @@ def test_include_relative_to_including_file(tmp_path: Path) -> None:
     )
 
 
+@pytest.mark.parametrize(
+    "secret",
+    [
+        "root:x:0:0:SECRET-LINE:/root:/bin/bash\n",  # /etc/passwd's shape
+        "AWS_SECRET=SECRET-LINE\n",  # a .env file
+        '"SECRET-LINE" 1 2 3\n',  # text that tokenizes, then fails as a directive
+    ],
+)
+def test_an_included_file_that_is_not_a_scene_is_not_quoted(tmp_path, secret):
+    (tmp_path / "outside").mkdir()
+    (tmp_path / "outside" / ".env").write_text(secret)
+    path = write(tmp_path, HEADER + 'Include "outside/.env"\n')
+    with pytest.raises(LuxelError) as err:
+        load_pbrt(path)
+    problem = err.value.problem  # the paths around it are the test's own
+    assert "SECRET" not in problem and "root" not in problem
+    assert "not pbrt-v4 syntax" in problem
+    assert err.value.element == f"included from {path}, line 3"
+    # A .pbrt file's own syntax errors still quote it (it is a scene file).
+    bad = write(tmp_path, "Shapee\n", "bad.pbrt")
+    with pytest.raises(LuxelError, match="Shapee"):
+        load_pbrt(write(tmp_path, HEADER + f'Include "{bad.name}"\n', "main.pbrt"))
+
+
 def test_missing_scene_file(tmp_path: Path) -> None:
     with pytest.raises(LuxelError, match="file not found"):
         load_pbrt(tmp_path / "none.pbrt")
