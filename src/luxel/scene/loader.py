@@ -59,4 +59,13 @@ def load(
         if loader is not _load_mitsuba:
             raise LuxelError("-D parameters apply only to Mitsuba .xml scenes", file=path)
         return _load_mitsuba(path, defines)
-    return loader(path)
+    try:
+        return loader(path)
+    except RecursionError:
+        # The readers recurse over nested elements (TOML arrays and tables, Mitsuba
+        # elements); a file nested thousands deep gets one line, not a traceback.
+        raise LuxelError(
+            "nested more deeply than luxel reads (thousands of levels of arrays, "
+            "tables or elements)",
+            file=path,
+        ) from None

@@ -597,6 +597,7 @@ class _Loader:
         self.materials: dict[str, MaterialEntry] = {}
         self.material_names: dict[int, str] = {}
         self.textures: dict[int, ImageTexture] = {}
+        self._open_bsdfs: list[_Node] = []  # the BSDFs being read, outermost first
 
     def where(self, elem: ET.Element) -> _Where:
         return self.reader.where.get(id(elem), _Where(self.source, 0))
@@ -948,15 +949,25 @@ class _Loader:
     def bsdf(self, node: _Node) -> MaterialEntry:
         if node.tag != "bsdf":
             raise node.error(f"expected a bsdf, got <{node.tag}>")
-        p = self.params(node)
-        kind = node.type
+        # BSDFs nest (twosided, bumpmap, mask) and <ref> reaches any of them by id: a
+        # BSDF that contains itself, through refs, is a cycle, named here.
+        if any(n is node for n in self._open_bsdfs):
+            chain = [n.id or n.type for n in self._open_bsdfs] + [node.id or node.type]
+            start = next(i for i, n in enumerate(self._open_bsdfs) if n is node)
+            raise node.error(f"reference cycle: {' -> '.join(chain[start:])}")
+        self._open_bsdfs.append(node)
         try:
-            entry = self._bsdf(node, p, kind)
-        except LuxelError as err:
-            if err.file is None:
-                raise node.error(err.problem) from None
-            raise
-        p.done()
+            p = self.params(node)
+            kind = node.type
+            try:
+                entry = self._bsdf(node, p, kind)
+            except LuxelError as err:
+                if err.file is None:
+                    raise node.error(err.problem) from None
+                raise
+            p.done()
+        finally:
+            self._open_bsdfs.pop()
         return entry
 
     def _bsdf(self, node: _Node, p: _Params, kind: str) -> MaterialEntry:

@@ -47,10 +47,18 @@ def load_toml(path: str | Path) -> Scene:
         raise LuxelError("file not found", file=path) from None
     except OSError as err:
         raise LuxelError(f"cannot read file ({err.strerror})", file=path) from None
+    except UnicodeDecodeError as err:
+        raise LuxelError(
+            f"not a text file (byte {err.start} is not UTF-8)", file=path
+        ) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise LuxelError(f"malformed TOML: {err}", file=path) from None
+    except RecursionError:
+        raise LuxelError(
+            "arrays or tables nested more deeply than luxel reads", file=path
+        ) from None
     return scene_from_dict(data, base_dir=path.parent, source=str(path))
 
 
