@@ -459,6 +459,13 @@ def run(args: argparse.Namespace) -> int:
             progress.stop()
             started = False
             _mark_kernels_compiled(integrator)  # a pass finished: they are compiled
+        if stop.image.metadata["spp"] == 0:
+            # Before any sample (Ctrl-C during the first compile): an image of no
+            # samples must not replace what the outputs held.
+            sys.stderr.write(
+                "luxel: interrupted before the first sample: nothing written\n"
+            )
+            return 130
         stop.image.save(out, exposure=scene.settings.exposure if args.exposure is None
                         else args.exposure)  # fmt: skip
         kept = f"; checkpoint {args.checkpoint}" if args.checkpoint else ""

@@ -239,7 +239,11 @@ def run(
         if preview is not None:
             image(time.perf_counter() - start, first).save(preview, exposure=req.exposure)
     except KeyboardInterrupt:
-        save()
+        # A checkpoint is written only for samples taken in this run: Ctrl-C before
+        # the first pass (during a compile) must not replace an existing checkpoint's
+        # progress with an empty film.
+        if film[3] > first:
+            save()
         raise RenderInterrupted(image(time.perf_counter() - start, first)) from None
     return image(time.perf_counter() - start, first)
 

@@ -137,3 +137,37 @@ def test_ctrl_c_writes_the_checkpoint_and_the_partial_image(tmp_path):
     cp = load_checkpoint(tmp_path / "c.npz")
     film = (cp.sums / cp.weights[..., None]).astype(np.float32)
     assert np.array_equal(partial, film)
+
+
+def _interrupt_before_any_pass(job, current, commit, *, time_limit, copies):
+    raise KeyboardInterrupt  # as Ctrl-C during the first kernel compile
+
+
+def test_ctrl_c_before_the_first_sample_keeps_the_checkpoint(tmp_path, monkeypatch):
+    import luxel.api
+    from luxel.rendering.session import RenderInterrupted
+
+    scene = luxel.load()
+    c = tmp_path / "c.npz"
+    luxel.render(scene, spp=4, resolution=(8, 8), checkpoint=c)
+    before = c.read_bytes()
+    monkeypatch.setattr(luxel.api, "render_locally", _interrupt_before_any_pass)
+    with pytest.raises(RenderInterrupted) as stop:
+        luxel.render(scene, spp=4, resolution=(8, 8), seed=1, checkpoint=c)
+    assert stop.value.image.metadata["spp"] == 0
+    assert c.read_bytes() == before  # not replaced by an empty film
+
+
+def test_ctrl_c_before_the_first_sample_writes_no_output(tmp_path, monkeypatch, capsys):
+    import luxel.api
+    from luxel.cli import main
+
+    out = tmp_path / "out.png"
+    out.write_bytes(b"the user's earlier image")
+    monkeypatch.setattr(luxel.api, "render_locally", _interrupt_before_any_pass)
+    code = main(["render", "--resolution", "8x8", "--spp", "4", "-q", "-o", str(out)])
+    assert code == 130
+    assert out.read_bytes() == b"the user's earlier image"
+    assert not (tmp_path / "out.exr").exists()
+    err = capsys.readouterr().err.strip()
+    assert err == "luxel: interrupted before the first sample: nothing written"
