@@ -330,8 +330,9 @@ class Viewer:
         with ui.window(PANEL_TITLE, x0, y0, x1 - x0, y1 - y0):
             k = ui.combo("integrator", self.integrators.index(st.integrator),
                          self.integrators)  # fmt: skip
-            st.integrator = self.integrators[k]
-            self._fill_options()
+            if self.integrators[k] != st.integrator:
+                st.integrator = self.integrators[k]
+                self._fill_options()  # once per switch, not every frame
             ui.label(self.shown_label(snap))
             rate = self.history[-1] if self.history else 0.0
             ui.label(f"samples/s {rate / 1e6:.3f} M")
