@@ -27,6 +27,13 @@ from luxel.samplers import SAMPLERS
 from luxel.scene.compile import compile_scene
 from luxel.scene.model import Scene
 from luxel.util.limits import MAX_SIDE, MAX_SPP, SEED_RANGE, integer
+from luxel.util.memory import (
+    BYTES_PER_PIXEL,
+    BYTES_PER_TRIANGLE,
+    format_bytes,
+    limited,
+)
+from luxel.util.memory import check as check_memory
 
 __all__ = ["render"]
 
@@ -51,6 +58,7 @@ def render(
     checkpoint: str | Path | None = None,
     checkpoint_interval: float = 60.0,
     resume: str | Path | None = None,
+    overwrite: bool = False,
     argv: list[str] | None = None,
     pass_spp: int = PASS_SPP,
     workers: int | None = None,
@@ -58,6 +66,7 @@ def render(
     tiles: int = 1,
     preview: str | Path | None = None,
     preview_interval: float = 1.0,
+    max_memory: int | None = None,
 ) -> Image:
     """Render ``scene`` and return the image.
 
@@ -106,6 +115,10 @@ def render(
         Continue the render a checkpoint holds; it must come from the same scene and
         settings (else :class:`LuxelError` names what differs). The result is bitwise
         the uninterrupted render's.
+    overwrite : bool
+        Let ``checkpoint`` replace an existing file that is not the ``resume`` one:
+        without it, a checkpoint of another render (or of this one, not resumed) or
+        any other file there is an error, so that no render's progress is lost.
     argv : list of str, optional
         The command line stored in checkpoints (``luxel render --resume F``).
     pass_spp : int
@@ -127,6 +140,10 @@ def render(
         most every ``preview_interval`` seconds, and at the end.
     preview_interval : float
         Seconds between preview writes (default 1).
+    max_memory : int, optional
+        Bytes the render may use (default: the memory available now). The film,
+        textures, geometry and BVH are estimated before anything is built, and an
+        estimate over the limit is a :class:`LuxelError` (:mod:`luxel.util.memory`).
 
     Raises
     ------
@@ -190,7 +207,13 @@ def render(
         raise LuxelError(f"preview interval must be positive, got {preview_interval}")
     if preview is not None and Path(preview).suffix.lower() != ".png":
         raise LuxelError("the preview must be a .png", file=preview)
-    data = compiled if compiled is not None else compile_scene(scene)
+    if max_memory is not None:
+        max_memory = integer(max_memory, "max_memory (bytes)", 1, 1 << 62)
+    with limited(max_memory):
+        # What the build and the film will take, before anything is built.
+        estimate = memory_estimate(scene, (x1 - x0) * (y1 - y0), compiled is None)
+        check_memory(sum(estimate.values()), _describe(estimate), file=scene.source)
+        data = compiled if compiled is not None else compile_scene(scene)
     fparams = scene.filter.params()
     previous_threads = numba.get_num_threads()
     if threads is not None:
@@ -219,8 +242,42 @@ def render(
         return run(
             request, runner=runner, progress=progress, time_limit=time_limit,
             cache_file=cache_file, checkpoint=checkpoint,
-            checkpoint_interval=checkpoint_interval, resume=resume, argv=argv,
+            checkpoint_interval=checkpoint_interval, resume=resume,
+            overwrite=overwrite, argv=argv,
             preview=preview, preview_interval=preview_interval,
         )  # fmt: skip
     finally:
         numba.set_num_threads(previous_threads)
+
+
+def memory_estimate(scene: Scene, pixels: int, build: bool = True) -> dict[str, int]:
+    """Bytes a render of ``pixels`` pixels of ``scene`` will allocate, by part: the
+    film, the textures' table and, when the scene is to be compiled (``build``), its
+    geometry and BVH (:mod:`luxel.util.memory` for the per-item figures)."""
+    textures = 0
+    seen: set[int] = set()
+    for entry in scene.materials.values():
+        for tex in (entry.texture, entry.bump, *entry.textures.values()):
+            textures += _array_bytes(tex, seen)
+    for light in scene.lights:
+        textures += _array_bytes(light, seen)
+    out = {"the film": pixels * BYTES_PER_PIXEL, "the textures": textures}
+    if build:
+        out["the geometry and BVH"] = scene.triangle_count() * BYTES_PER_TRIANGLE
+    return out
+
+
+def _array_bytes(obj: Any, seen: set[int]) -> int:
+    """The bytes of the numpy arrays among ``obj``'s attributes, each array once (the
+    build copies them into the scene's tables)."""
+    total = 0
+    for value in getattr(obj, "__dict__", {}).values():
+        if hasattr(value, "nbytes") and id(value) not in seen:
+            seen.add(id(value))
+            total += int(value.nbytes)
+    return total
+
+
+def _describe(estimate: dict[str, int]) -> str:
+    parts = ", ".join(f"{k} {format_bytes(v)}" for k, v in estimate.items() if v)
+    return f"the render ({parts})"

@@ -88,10 +88,6 @@ def main(argv: list[str] | None = None) -> int:
 
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
-        if argv[:1] == ["render"]:
-            # 'render --resume FILE' alone stands for the command line stored in FILE,
-            # put in its place before parsing so that it is checked like a typed one.
-            argv = command_module("render").resumed_argv(argv)
         args = _build_parser(argv).parse_args(argv)
         # The command line as parsed, for the subcommands that record it (a render's
         # checkpoint, ui-bench's report).

@@ -13,6 +13,7 @@ __all__ = [
     "define",
     "finite_float",
     "int_pair",
+    "memory_size",
     "option",
     "pixel",
     "positive_float",
@@ -107,3 +108,13 @@ def define(text: str) -> tuple[str, str]:
         raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
     name, value = text.split("=", 1)
     return name.strip(), value.strip()
+
+
+def memory_size(text: str) -> int:
+    """``"8G"``, ``"512M"``, ``"1.5GiB"``: bytes (``luxel.util.memory.parse_size``)."""
+    from luxel.util.memory import parse_size
+
+    try:
+        return parse_size(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None

@@ -1,8 +1,12 @@
 """``luxel render``: render a scene to a PNG and/or EXR, locally or on a Dask cluster.
 
 Options given here override what the scene file says. A render can write checkpoints
-and be resumed from one; ``render --resume FILE`` alone continues with the command line
-stored in FILE (:func:`resumed_argv`, applied by :mod:`luxel.cli` before parsing).
+and be resumed from one. A checkpoint stores only what defines the image
+(:data:`IMAGE_OPTIONS`: the scene, its parameters, sampling, the integrator and its
+options, resolution, crop, seed, pass size, exposure); ``render --resume FILE`` takes
+those of them the command line does not give from FILE, and everything else (outputs,
+checkpoints, cluster addresses, threads) from the command line or the defaults, so a
+checkpoint from someone else cannot choose where luxel writes or connects.
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ from luxel.commands.argtypes import (
     crop,
     define,
     finite_float,
+    memory_size,
     option,
     pixel,
     positive_float,
@@ -24,7 +29,7 @@ from luxel.commands.argtypes import (
 )
 from luxel.commands.common import usage_error
 
-__all__ = ["add_parser", "resumed_argv", "run"]
+__all__ = ["IMAGE_OPTIONS", "add_parser", "image_argv", "run"]
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -142,9 +147,35 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "--resume",
         default=None,
         metavar="FILE",
-        help="continue the render a checkpoint holds; alone ('luxel render --resume "
-        "FILE'), with the command line stored in it; with other options, they must "
-        "describe the same render. The image is bitwise the uninterrupted one",
+        help="continue the render a checkpoint holds (and keep checkpointing to FILE "
+        "unless --checkpoint says otherwise). What defines the image (scene, -D, "
+        "--spp, --integrator, --option, --max-depth, --sampler, --resolution, --crop, "
+        "--pixel, --seed, --time-limit, --pass-spp, --exposure) comes from FILE "
+        "unless given here, and must match it; outputs, checkpoints and cluster "
+        "options come from this command line only ('luxel render --resume FILE' "
+        "alone writes the default output). The image is bitwise the uninterrupted one",
+    )
+    r.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="let --checkpoint replace an existing file: a checkpoint of another "
+        "render, or of this one when not resumed (without it, that is an error so "
+        "that no render's progress is lost)",
+    )
+    r.add_argument(
+        "--confine",
+        default=None,
+        metavar="DIR",
+        help="refuse to read any file outside DIR while loading the scene (the scene "
+        "file, includes, meshes, textures): for scenes from people you do not trust",
+    )
+    r.add_argument(
+        "--max-memory",
+        type=memory_size,
+        default=None,
+        metavar="SIZE",
+        help="memory the load and render may use, e.g. 8G or 512M (default: what "
+        "the machine has available); estimated before anything is built",
     )
     r.add_argument(
         "--pass-spp",
@@ -237,46 +268,122 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     return r
 
 
-def _without_resume(argv: list[str]) -> list[str]:
-    """``argv`` less ``--resume FILE``: the command line a checkpoint stores."""
-    out, skip = [], False
-    for a in argv:
-        if skip:
-            skip = False
-        elif a == "--resume":
-            skip = True
-        elif not a.startswith("--resume="):
-            out.append(a)
+#: The options that define the image, by argparse destination: what a checkpoint
+#: stores and ``--resume`` restores. The rest (outputs, checkpoints, cluster addresses,
+#: threads, previews) is never taken from a checkpoint.
+IMAGE_OPTIONS = (
+    "scene", "define", "spp", "integrator", "max_depth", "option", "sampler",
+    "resolution", "seed", "crop", "pixel", "time_limit", "pass_spp", "exposure",
+)  # fmt: skip
+
+_FLAGS = {"define": "-D", "option": "--option"}
+
+
+def _text(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return str(value)
+
+
+def image_argv(args: argparse.Namespace) -> list[str]:
+    """The image-defining options of ``args`` as a command line (after ``render``),
+    to be parsed again: what a checkpoint stores."""
+    out: list[str] = []
+    for dest in IMAGE_OPTIONS:
+        value = getattr(args, dest, None)
+        if value is None or value == []:
+            continue
+        if dest == "scene":
+            out.insert(0, str(Path(value).absolute()))  # resumable from any folder
+        elif dest in _FLAGS:
+            for k, v in value:
+                out += [_FLAGS[dest], f"{k}={_text(v)}"]
+        elif dest == "resolution":
+            out += ["--resolution", f"{value[0]}x{value[1]}"]
+        elif dest in ("crop", "pixel"):
+            out += [f"--{dest}", ",".join(str(v) for v in value)]
+        else:
+            out += [f"--{dest.replace('_', '-')}", _text(value)]
     return out
 
 
-def resumed_argv(argv: list[str]) -> list[str]:
-    """``render --resume F`` alone continues with the command line stored in F.
+class _StoredLineError(Exception):
+    pass
 
-    Parameters
-    ----------
-    argv
-        The command line after ``luxel``, starting with ``render``.
 
-    Returns
-    -------
-    list of str
-        ``argv`` itself, or, for ``--resume F`` alone (``-q`` allowed), the stored
-        command line with ``--resume F`` (and ``-q``) added, to be parsed like a typed
-        one.
-    """
+class _StoredLineParser(argparse.ArgumentParser):
+    """Parses a checkpoint's stored command line: problems raise instead of exiting
+    (a stored ``--help`` included)."""
+
+    def error(self, message: str) -> Any:  # type: ignore[override]
+        raise _StoredLineError(message)
+
+    def exit(self, status: int = 0, message: str | None = None) -> Any:  # type: ignore[override]
+        raise _StoredLineError(message or "it asks for help or a version, not a render")
+
+
+def _restore(args: argparse.Namespace) -> tuple[list[str], list[str]]:
+    """Fill the image-defining options ``args`` leaves unset from the checkpoint
+    ``args.resume``; returns the restored options as text and the names of stored
+    options that are not restored."""
+    from luxel.errors import LuxelError
+    from luxel.rendering.checkpoint import load_checkpoint
+
+    stored = load_checkpoint(args.resume).argv
+    if (
+        not stored
+        or stored[:1] != ["render"]
+        or not all(isinstance(a, str) for a in stored)
+    ):
+        raise LuxelError("checkpoint holds no command line to resume", file=args.resume)
+    root = _StoredLineParser(prog="luxel")
+    parser = add_parser(root.add_subparsers(dest="command"))
+    try:
+        old = root.parse_args(stored)
+    except _StoredLineError as err:
+        raise LuxelError(
+            f"the command line stored in the checkpoint does not parse ({err})",
+            file=args.resume,
+        ) from None
+    restored = argparse.Namespace()
+    for dest in IMAGE_OPTIONS:
+        value = getattr(old, dest)
+        if getattr(args, dest) in (None, []) and value not in (None, []):
+            setattr(args, dest, value)
+            setattr(restored, dest, value)
+    ignored = [
+        f"--{dest.replace('_', '-')}"
+        for dest, value in vars(old).items()
+        if dest not in (*IMAGE_OPTIONS, "command") and value != parser.get_default(dest)
+    ]
+    return image_argv(restored), ignored
+
+
+def _say_restored(
+    args: argparse.Namespace, restored: list[str], ignored: list[str]
+) -> None:
+    what = " ".join(restored) if restored else "nothing (all given here)"
+    note = f"; not taken from it: {', '.join(ignored)}" if ignored else ""
+    sys.stderr.write(f"luxel: resuming {args.resume} with {what}{note}\n")
+
+
+def _check_outputs(outputs: dict[str, Path], inputs: dict[str, str]) -> None:
+    """Refuse an output that is a file the render reads, or another output."""
+    import os
+
     from luxel.errors import LuxelError
 
-    rest = [a for a in argv[1:] if a not in ("-q", "--quiet")]
-    if len(rest) == 2 and rest[0] == "--resume":
-        from luxel.rendering.checkpoint import load_checkpoint
-
-        stored = load_checkpoint(rest[1]).argv
-        if not stored or stored[:1] != ["render"]:
-            raise LuxelError("checkpoint holds no command line to resume", file=rest[1])
-        quiet = [a for a in argv[1:] if a in ("-q", "--quiet")]
-        return stored + quiet + ["--resume", rest[1]]
-    return argv
+    read = {os.path.realpath(p): what for p, what in inputs.items()}
+    seen: dict[str, str] = {}
+    for what, path in outputs.items():
+        real = os.path.realpath(path)
+        if real in read:
+            raise LuxelError(
+                f"{what} would overwrite {read[real]}: choose another file", file=path
+            )
+        if real in seen:
+            raise LuxelError(f"{what} and {seen[real]} are the same file", file=path)
+        seen[real] = what
 
 
 # Whether to say "compiling kernels". Numba has no public way to ask whether a
@@ -362,9 +469,18 @@ def run(args: argparse.Namespace) -> int:
     import luxel
     from luxel.errors import LuxelError
     from luxel.rendering.session import RenderInterrupted
+    from luxel.util.memory import limited
 
     console = Console(stderr=True)
-    scene = luxel.load(args.scene, defines=dict(args.define) or None)
+    if args.resume is not None:
+        restored, ignored = _restore(args)
+        if not args.quiet:
+            _say_restored(args, restored, ignored)
+        if args.checkpoint is None:
+            args.checkpoint = args.resume  # keep saving the progress where it was
+    with limited(args.max_memory):
+        scene = luxel.load(args.scene, defines=dict(args.define) or None,
+                           confine=args.confine)  # fmt: skip
     if args.output:
         out = Path(args.output)
     elif scene.settings.output:
@@ -379,6 +495,19 @@ def run(args: argparse.Namespace) -> int:
     if not out.parent.exists():
         raise LuxelError("output directory does not exist", file=out.parent)
     integrator = args.integrator or scene.settings.integrator
+    outputs = {"the output image": out}
+    if out.suffix.lower() == ".png" and not args.no_exr and args.pixel is None:
+        outputs["the .exr written beside it"] = out.with_suffix(".exr")
+    for what, path in (("the checkpoint", args.checkpoint), ("the preview", args.preview),
+                       ("the diagnostics image", args.diagnostics)):  # fmt: skip
+        if path is not None:
+            outputs[what] = Path(path)
+    inputs = dict.fromkeys(scene.inputs, "a file the scene reads")
+    if args.resume is not None and args.checkpoint != args.resume:
+        inputs[args.resume] = "the checkpoint resumed"
+    if args.cache_file is not None:
+        inputs[args.cache_file] = "the cache file"
+    _check_outputs(outputs, inputs)
     diagnostics = _diagnostics_setup(args, scene)
     options = dict(args.option)
     show = not args.quiet and args.pixel is None
@@ -446,7 +575,9 @@ def run(args: argparse.Namespace) -> int:
             checkpoint=args.checkpoint,
             checkpoint_interval=args.checkpoint_interval,
             resume=args.resume,
-            argv=_without_resume(args.argv),
+            overwrite=args.overwrite,
+            argv=["render", *image_argv(args)],
+            max_memory=args.max_memory,
             workers=args.workers,
             scheduler=args.scheduler,
             tiles=args.tiles,

@@ -30,6 +30,8 @@ import numpy as np
 
 from luxel.errors import LuxelError
 from luxel.util.atomic import atomic_path
+from luxel.util.limits import MAX_PIXELS, MAX_SPP
+from luxel.util.memory import check as check_memory
 
 __all__ = [
     "Checkpoint",
@@ -109,8 +111,77 @@ def save_checkpoint(
         os.fsync(f.fileno())
 
 
+#: What each array of the file must be: dtype and number of dimensions.
+_ARRAYS = {
+    "sums": (np.float64, 3),
+    "weights": (np.float64, 2),
+    "bad": (np.int64, 2),
+    "done": (np.int64, 0),
+    "meta": (np.str_, 0),
+}
+#: The metadata is a short JSON text: a fingerprint and a command line.
+_MAX_META_CHARS = 1 << 20
+
+
+def _headers(z: Any, p: Path) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
+    """Each array's shape and dtype from its ``.npy`` header, read before any data, so
+    that a small file declaring a huge film is refused instead of allocated."""
+    out = {}
+    for name in _ARRAYS:
+        try:
+            with z.zip.open(f"{name}.npy") as f:
+                version = np.lib.format.read_magic(f)
+                read = (
+                    np.lib.format.read_array_header_1_0
+                    if version == (1, 0)
+                    else np.lib.format.read_array_header_2_0
+                )
+                shape, _, dtype = read(f)
+        except KeyError:
+            raise LuxelError(f"corrupt checkpoint (no {name!r} array)", file=p) from None
+        out[name] = (tuple(shape), np.dtype(dtype))
+    return out
+
+
+def _check_layout(headers: dict[str, Any], p: Path) -> None:
+    for name, (kind, ndim) in _ARRAYS.items():
+        shape, dtype = headers[name]
+        if len(shape) != ndim or not np.issubdtype(dtype, kind):
+            raise LuxelError(
+                f"corrupt checkpoint ({name!r} is {dtype} of shape {shape})", file=p
+            )
+    h, w, c = headers["sums"][0]
+    if c != 3 or headers["weights"][0] != (h, w) or headers["bad"][0] != (h, w):
+        raise LuxelError("corrupt checkpoint (inconsistent arrays)", file=p)
+    if h * w > MAX_PIXELS:
+        raise LuxelError(
+            f"checkpoint declares a {w}x{h} film, more than {MAX_PIXELS} pixels", file=p
+        )
+    if headers["meta"][1].itemsize > 4 * _MAX_META_CHARS:
+        raise LuxelError("corrupt checkpoint (metadata too long)", file=p)
+    check_memory(h * w * 40, f"the checkpoint's {w}x{h} film", file=p)
+
+
+def _check_meta(meta: Any, p: Path) -> None:
+    """The metadata's fields are there and of the right types."""
+    if not isinstance(meta, dict) or meta.get("version") != VERSION:
+        raise LuxelError("not a luxel checkpoint of this version", file=p)
+    fp, argv = meta.get("fingerprint"), meta.get("argv")
+    if not isinstance(fp, dict) or not all(isinstance(k, str) for k in fp):
+        raise LuxelError("corrupt checkpoint (no fingerprint)", file=p)
+    if argv is not None and (
+        not isinstance(argv, list) or not all(isinstance(a, str) for a in argv)
+    ):
+        raise LuxelError("corrupt checkpoint (the stored command line)", file=p)
+
+
 def load_checkpoint(path: str | Path) -> Checkpoint:
     """Read a checkpoint; a missing, corrupt, truncated or foreign file is refused.
+
+    Every array's dtype and shape is checked from its header before it is read, the
+    film against :data:`~luxel.util.limits.MAX_PIXELS` and the memory budget
+    (:mod:`luxel.util.memory`); the metadata's fields and types, and the sums' values
+    (finite), after.
 
     Raises
     ------
@@ -123,18 +194,22 @@ def load_checkpoint(path: str | Path) -> Checkpoint:
     try:
         # Our own file object, closed even when numpy fails half-way into the zip.
         with open(p, "rb") as f, np.load(f, allow_pickle=False) as z:
+            if not hasattr(z, "zip"):
+                raise ValueError("not an .npz archive")
+            _check_layout(_headers(z, p), p)
             meta = json.loads(str(z["meta"][()]))
+            _check_meta(meta, p)
             sums = np.array(z["sums"], np.float64)
             weights = np.array(z["weights"], np.float64)
             bad = np.array(z["bad"], np.int64)
             done = int(z["done"][()])
-    except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as err:
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError,
+            RecursionError) as err:  # fmt: skip
         raise LuxelError(f"corrupt or truncated checkpoint ({err})", file=p) from None
-    if not isinstance(meta, dict) or meta.get("version") != VERSION:
-        raise LuxelError("not a luxel checkpoint of this version", file=p)
-    h, w = weights.shape if weights.ndim == 2 else (-1, -1)
-    if sums.shape != (h, w, 3) or bad.shape != (h, w) or done < 0:
-        raise LuxelError("corrupt checkpoint (inconsistent arrays)", file=p)
+    if done < 0 or done > MAX_SPP:
+        raise LuxelError(f"corrupt checkpoint (sample count {done})", file=p)
+    if not (np.isfinite(sums).all() and np.isfinite(weights).all()) or (bad < 0).any():
+        raise LuxelError("corrupt checkpoint (sums that are not finite)", file=p)
     return Checkpoint(meta["fingerprint"], sums, weights, bad, done, meta.get("argv"))
 
 

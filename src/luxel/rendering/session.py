@@ -11,6 +11,7 @@ checkpointed, previewed and reported.
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -99,6 +100,7 @@ def run(
     checkpoint: str | Path | None = None,
     checkpoint_interval: float = 60.0,
     resume: str | Path | None = None,
+    overwrite: bool = False,
     argv: list[str] | None = None,
     preview: str | Path | None = None,
     preview_interval: float = 1.0,
@@ -147,6 +149,8 @@ def run(
                 "corrupt checkpoint (film size or sample count)", file=resume
             )
         film = (cp.sums, cp.weights, cp.bad, cp.done)
+    if checkpoint is not None and not overwrite:
+        _refuse_to_replace(Path(checkpoint), resume, fp)
 
     def save() -> None:
         if checkpoint is not None:
@@ -246,6 +250,31 @@ def run(
             save()
         raise RenderInterrupted(image(time.perf_counter() - start, first)) from None
     return image(time.perf_counter() - start, first)
+
+
+def _refuse_to_replace(path: Path, resume: str | Path | None, fp: Any) -> None:
+    """An existing file at the checkpoint path holds work: it is replaced only by the
+    render it belongs to when resumed from it, or with ``overwrite`` (the messages
+    name the CLI's flags; ``luxel.render`` takes ``resume=`` and ``overwrite=True``)."""
+    if not path.exists() or (resume is not None and os.path.samefile(path, resume)):
+        return
+    try:
+        cp = load_checkpoint(path)
+    except LuxelError:
+        raise LuxelError(
+            "exists and is not a luxel checkpoint: not replaced without --overwrite",
+            file=path,
+        ) from None
+    if cp.fingerprint == fp:
+        raise LuxelError(
+            f"holds {cp.done} spp of this render: continue it with --resume, or start "
+            "again with --overwrite",
+            file=path,
+        )
+    raise LuxelError(
+        f"holds {cp.done} spp of another render: not replaced without --overwrite",
+        file=path,
+    )
 
 
 class RenderInterrupted(KeyboardInterrupt):

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from luxel.errors import LuxelError
+from luxel.io.access import admit, reading
 from luxel.scene.formats.native import load_toml
 from luxel.scene.model import Scene
 
@@ -32,20 +33,38 @@ _LOADERS = {".toml": load_toml, ".pbrt": _load_pbrt, ".xml": _load_mitsuba}
 
 
 def load(
-    path: str | Path | None = None, *, defines: dict[str, str] | None = None
+    path: str | Path | None = None,
+    *,
+    defines: dict[str, str] | None = None,
+    confine: str | Path | None = None,
 ) -> Scene:
     """Load a scene file; ``None`` loads the bundled Cornell box.
 
     The format follows the extension: ``.toml`` (luxel's own), ``.pbrt`` (pbrt-v4),
     ``.xml`` (Mitsuba 3). ``defines`` sets Mitsuba ``<default>`` parameters
-    (``-D spp=64`` on the command line); other formats reject it.
+    (``-D spp=64`` on the command line); other formats reject it. ``confine`` names a
+    folder outside which nothing may be read, the scene file included
+    (:mod:`luxel.io.access`): for scene files from people you do not trust. The
+    bundled default scene is luxel's own and is not confined.
+
+    The scene's ``inputs`` lists the real paths of every file the load read.
 
     Raises
     ------
     LuxelError
-        The file is missing, malformed or of a format luxel does not read.
+        The file is missing, malformed or of a format luxel does not read, or, with
+        ``confine``, it reads a file outside that folder.
     """
-    path = DEFAULT_SCENE if path is None else Path(path)
+    if path is None:
+        path, confine = DEFAULT_SCENE, None
+    path = Path(path)
+    with reading(confine) as reads:
+        scene = _load(path, defines)
+    scene.inputs = tuple(str(p) for p in reads.paths)
+    return scene
+
+
+def _load(path: Path, defines: dict[str, str] | None) -> Scene:
     loader = _LOADERS.get(path.suffix.lower())
     if loader is None:
         raise LuxelError(
@@ -53,6 +72,7 @@ def load(
             f"{', '.join(sorted(_LOADERS))})",
             file=path,
         )
+    admit(path)
     if not path.exists():
         raise LuxelError("file not found", file=path)
     if defines:

@@ -151,6 +151,10 @@ class Scene:
     settings : RenderSettings
     source : str, optional
         The file the scene was loaded from (used in messages).
+    inputs : tuple of str
+        The real paths of every file the load read (the scene file, its includes,
+        meshes, textures), recorded by :mod:`luxel.io.access`; ``luxel render`` refuses
+        to write an output over one of them.
     """
 
     camera: PerspectiveCamera
@@ -160,6 +164,7 @@ class Scene:
     filter: Filter = field(default_factory=TentFilter)
     settings: RenderSettings = field(default_factory=RenderSettings)
     source: str | None = None
+    inputs: tuple[str, ...] = ()
 
     @property
     def resolution(self) -> tuple[int, int]:

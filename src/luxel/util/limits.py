@@ -13,7 +13,14 @@ import operator
 
 from luxel.errors import LuxelError
 
-__all__ = ["MAX_SIDE", "MAX_PIXELS", "MAX_SPP", "SEED_RANGE", "integer"]
+__all__ = [
+    "MAX_SIDE",
+    "MAX_PIXELS",
+    "MAX_SPP",
+    "SEED_RANGE",
+    "MAX_SCENE_TRIANGLES",
+    "integer",
+]
 
 #: Longest side of a film in pixels.
 MAX_SIDE = 65536
@@ -24,6 +31,10 @@ MAX_PIXELS = 1 << 28
 MAX_SPP = (1 << 31) - 1
 #: Seeds are 64-bit signed integers in the kernels.
 SEED_RANGE = (-(1 << 63), (1 << 63) - 1)
+#: Most triangles in a scene, instanced copies included: the kernels index vertices
+#: with int32 (3 per triangle). The memory budget (luxel.util.memory) usually binds
+#: first: a triangle costs about 768 bytes while the scene is built.
+MAX_SCENE_TRIANGLES = 1 << 28
 
 
 def integer(

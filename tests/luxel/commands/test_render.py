@@ -198,3 +198,127 @@ def test_absurd_numbers_are_one_line_errors(tmp_path, capsys, args, message):
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and message in err and len(err) < 200
     assert not out.exists()
+
+
+# ---- Checkpoints and outputs: nothing lost, nothing chosen by someone else -----------
+
+SMALL = ["--resolution", "8x8", "--spp", "4"]
+SPHERE = (
+    '[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\n[materials.m]\ntype = "diffuse"\n'
+    '[[shapes]]\ntype = "sphere"\nmaterial = "m"\n'
+)
+
+
+def _error(capsys) -> str:
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and err.startswith("luxel: error: "), err
+    return err
+
+
+def test_resume_alone_restores_only_what_defines_the_image(tmp_path, monkeypatch, capsys):
+    from luxel.rendering.checkpoint import load_checkpoint, save_checkpoint
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["render", *SMALL, "--seed", "3", "--checkpoint", "c.npz", "-q"]) == 0
+    cp = load_checkpoint("c.npz")
+    assert cp.argv == ["render", "--spp", "4", "--resolution", "8x8", "--seed", "3"]
+    # Someone else's checkpoint: its command line says where to write and connect.
+    (tmp_path / "theirs").mkdir()
+    hostile = [*cp.argv, "-o", str(tmp_path / "theirs" / "x.png"), "--checkpoint",
+               str(tmp_path / "theirs" / "c.npz"), "--scheduler", "tcp://192.0.2.1:8786",
+               "--preview", str(tmp_path / "theirs" / "p.png")]  # fmt: skip
+    save_checkpoint("c.npz", cp.fingerprint, cp.sums, cp.weights, cp.bad, cp.done,
+                    hostile)  # fmt: skip
+    capsys.readouterr()
+    assert main(["render", "--resume", "c.npz"]) == 0
+    err = capsys.readouterr().err
+    assert "luxel: resuming c.npz with --spp 4 --resolution 8x8 --seed 3" in err, err
+    assert "not taken from it: --output, --checkpoint, --scheduler, --preview" in err
+    assert not any((tmp_path / "theirs").iterdir())  # nothing written there
+    expect = luxel.render(luxel.load(), spp=4, resolution=(8, 8), seed=3).pixels
+    assert np.array_equal(read_image(tmp_path / "cornell-box.exr"), expect)
+    # The resumed render kept checkpointing to the file it resumed, storing only the
+    # image's options again.
+    assert load_checkpoint("c.npz").argv == cp.argv
+
+
+def test_the_default_scene_with_overrides_resumes(tmp_path, monkeypatch):
+    from luxel.rendering.checkpoint import load_checkpoint
+
+    # The documented flow: a render of the default scene with CLI overrides stopped
+    # part way (a time limit ends it after its first pass), then resumed alone.
+    monkeypatch.chdir(tmp_path)
+    first = ["render", "--resolution", "16x16", "--spp", "4096", "--seed", "2",
+             "--time-limit", "0.001", "--checkpoint", "c.npz", "-q"]  # fmt: skip
+    assert main(first) == 0
+    done = load_checkpoint("c.npz").done
+    assert 0 < done < 4096
+    # The same render (the time limit is part of it): it continues from `done`.
+    assert main(["render", "--resume", "c.npz", "-q", "-o", "more.exr"]) == 0
+    assert load_checkpoint("c.npz").done > done
+    assert read_image(tmp_path / "more.exr").shape == (16, 16, 3)
+
+
+def test_an_existing_checkpoint_is_not_replaced(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["render", *SMALL, "--checkpoint", "c.npz", "-q", "-o", "a.exr"]) == 0
+    before = (tmp_path / "c.npz").read_bytes()
+    capsys.readouterr()
+    assert main(["render", *SMALL, "--checkpoint", "c.npz", "-q", "-o", "b.exr"]) == 2
+    assert "c.npz: holds 4 spp of this render: continue it with --resume" in _error(
+        capsys
+    )
+    assert main(["render", *SMALL, "--seed", "9", "--checkpoint", "c.npz", "-q"]) == 2
+    assert "c.npz: holds 4 spp of another render: not replaced without --overwrite" in (
+        _error(capsys)
+    )
+    assert (tmp_path / "c.npz").read_bytes() == before
+    assert not (tmp_path / "b.exr").exists()
+    (tmp_path / "notes.npz").write_bytes(b"the user's own file")
+    assert main(["render", *SMALL, "--checkpoint", "notes.npz", "-q"]) == 2
+    assert "notes.npz: exists and is not a luxel checkpoint" in _error(capsys)
+    assert (tmp_path / "notes.npz").read_bytes() == b"the user's own file"
+    assert main(["render", *SMALL, "--seed", "9", "--checkpoint", "c.npz", "-q",
+                 "--overwrite"]) == 0  # fmt: skip
+    assert (tmp_path / "c.npz").read_bytes() != before
+
+
+def test_an_output_that_is_an_input_is_refused(tmp_path, capsys):
+    from luxel.io.images import write_image
+
+    env = tmp_path / "sky.exr"
+    write_image(env, np.full((4, 8, 3), 0.5, np.float32))
+    scene = tmp_path / "scene.toml"
+    scene.write_text(SPHERE + '[[lights]]\ntype = "envmap"\nfile = "sky.exr"\n')
+    before = env.read_bytes()
+    for out, what in ((env, "the output image"), (tmp_path / "sky.png", "the .exr"),
+                      (tmp_path / "scene.png", None)):  # fmt: skip
+        code = main(["render", str(scene), *SMALL, "-q", "-o", str(out)])
+        if what is None:
+            assert code == 0  # scene.png and scene.exr are not inputs
+            continue
+        assert code == 2
+        err = _error(capsys)
+        assert f"{what}" in err and "would overwrite a file the scene reads" in err, err
+    assert env.read_bytes() == before
+    # Two outputs that are one file, and a checkpoint over the image.
+    assert main(["render", *SMALL, "-q", "-o", str(tmp_path / "a.png"), "--preview",
+                 str(tmp_path / "a.png")]) == 2  # fmt: skip
+    assert "the preview and the output image are the same file" in _error(capsys)
+
+
+def test_max_memory_and_confine(tmp_path, capsys):
+    assert main(["render", *SMALL, "-q", "--max-memory", "1K"]) == 2
+    err = _error(capsys)
+    assert "the render (the film 6.0 KiB" in err, err
+    assert "more than the --max-memory limit of 1.0 KiB" in err, err
+    with pytest.raises(SystemExit) as stop:
+        main(["render", "--max-memory", "lots"])
+    assert stop.value.code == 2
+    assert "expected a size such as 8G or 512M" in capsys.readouterr().err
+    inside = tmp_path / "jail"
+    inside.mkdir()
+    scene = tmp_path / "scene.toml"
+    scene.write_text(SPHERE)
+    assert main(["render", str(scene), "--confine", str(inside), "-q"]) == 2
+    assert "outside the folder the load is confined to" in _error(capsys)

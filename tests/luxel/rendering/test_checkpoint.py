@@ -105,15 +105,17 @@ def test_sigkill_then_resume_is_bitwise_the_uninterrupted_render(tmp_path):
         proc = (
             _luxel(*RENDER, cwd=tmp_path)
             if not (tmp_path / "c.npz").exists()
-            else (_luxel("render", "--resume", "c.npz", "-q", cwd=tmp_path))
+            else (
+                _luxel("render", "--resume", "c.npz", "-q", "-o", "out.exr", cwd=tmp_path)
+            )  # fmt: skip
         )
         _wait_for_progress(tmp_path / "c.npz", 384)
         time.sleep(rng.uniform(0.0, 0.3))
         proc.send_signal(signal.SIGKILL)
         proc.communicate(timeout=60)  # reaps it and closes its pipes
     done = subprocess.run([sys.executable, "-m", "luxel", "render", "--resume", "c.npz",
-                           "-q"], cwd=tmp_path, capture_output=True, text=True,
-                          timeout=300)  # fmt: skip
+                           "-q", "-o", "out.exr"], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=300)  # fmt: skip
     assert done.returncode == 0, done.stderr
     assert np.array_equal(read_image(tmp_path / "out.exr"), expect)
 
@@ -153,7 +155,8 @@ def test_ctrl_c_before_the_first_sample_keeps_the_checkpoint(tmp_path, monkeypat
     before = c.read_bytes()
     monkeypatch.setattr(luxel.api, "render_locally", _interrupt_before_any_pass)
     with pytest.raises(RenderInterrupted) as stop:
-        luxel.render(scene, spp=4, resolution=(8, 8), seed=1, checkpoint=c)
+        luxel.render(scene, spp=4, resolution=(8, 8), seed=1, checkpoint=c,
+                     overwrite=True)  # fmt: skip
     assert stop.value.image.metadata["spp"] == 0
     assert c.read_bytes() == before  # not replaced by an empty film
 
@@ -171,3 +174,73 @@ def test_ctrl_c_before_the_first_sample_writes_no_output(tmp_path, monkeypatch, 
     assert not (tmp_path / "out.exr").exists()
     err = capsys.readouterr().err.strip()
     assert err == "luxel: interrupted before the first sample: nothing written"
+
+
+# ---- Hostile checkpoint files: refused from their headers, before allocating ---------
+
+
+def _npz(path: Path, arrays: dict[str, tuple[tuple[int, ...], str] | np.ndarray]) -> Path:
+    """An .npz whose arrays are real, or only an .npy header declaring a shape."""
+    import io
+    import zipfile
+
+    with zipfile.ZipFile(path, "w") as z:
+        for name, a in arrays.items():
+            buf = io.BytesIO()
+            if isinstance(a, tuple):
+                np.lib.format.write_array_header_1_0(
+                    buf, {"descr": a[1], "fortran_order": False, "shape": a[0]}
+                )
+            else:
+                np.save(buf, np.asarray(a))
+            z.writestr(f"{name}.npy", buf.getvalue())
+    return path
+
+
+def _meta(**fields) -> np.ndarray:
+    import json
+
+    return np.array(json.dumps({"version": 2, "fingerprint": {}, "argv": None,
+                                **fields}))  # fmt: skip
+
+
+GOOD = {"sums": np.zeros((2, 2, 3)), "weights": np.ones((2, 2)),
+        "bad": np.zeros((2, 2), np.int64), "done": np.int64(8)}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("arrays", "message"),
+    [
+        # A few hundred bytes declaring a 3.4 GB (here 36 GB) film.
+        ({"sums": ((30000, 30000, 3), "<f8"), "weights": ((30000, 30000), "<f8"),
+          "bad": ((30000, 30000), "<i8"), "done": np.int64(3), "meta": _meta()},
+         "declares a 30000x30000 film, more than 268435456 pixels"),
+        ({**GOOD, "meta": _meta()} | {"bad": np.zeros((2, 3), np.int64)},
+         "inconsistent arrays"),
+        ({**GOOD, "meta": _meta()} | {"sums": np.zeros((2, 2, 3), np.float32)},
+         "'sums' is float32"),
+        ({k: v for k, v in GOOD.items() if k != "done"} | {"meta": _meta()},
+         "no 'done' array"),
+        ({**GOOD, "meta": _meta(fingerprint=[1, 2])}, "no fingerprint"),
+        ({**GOOD, "meta": _meta(argv=["render", 7])}, "the stored command line"),
+        ({**GOOD, "meta": _meta(version="2")}, "not a luxel checkpoint of this version"),
+        ({**GOOD, "meta": np.array("[1, 2")}, "corrupt or truncated checkpoint"),
+        ({**GOOD, "meta": _meta()} | {"sums": np.full((2, 2, 3), np.inf)},
+         "sums that are not finite"),
+        ({**GOOD, "meta": _meta()} | {"done": np.int64(-5)}, "sample count -5"),
+    ],
+)  # fmt: skip
+def test_hostile_checkpoints_are_one_line(tmp_path, arrays, message):
+    path = _npz(tmp_path / "c.npz", arrays)
+    with pytest.raises(LuxelError) as e:
+        load_checkpoint(path)
+    assert message in str(e.value) and str(e.value).startswith(str(path)), e.value
+
+
+def test_a_checkpoint_film_over_the_memory_budget_is_refused(tmp_path):
+    from luxel.util.memory import limited
+
+    path = _npz(tmp_path / "c.npz", {**GOOD, "meta": _meta()})
+    assert load_checkpoint(path).done == 8
+    with limited(100), pytest.raises(LuxelError, match="the checkpoint's 2x2 film needs"):
+        load_checkpoint(path)

@@ -49,3 +49,97 @@ def test_a_mitsuba_reference_cycle_is_named(tmp_path):
     )
     with pytest.raises(LuxelError, match=r"reference cycle: a -> b -> a"):
         luxel.load(path)
+
+
+# ---- Confinement and the record of inputs (luxel.io.access) --------------------------
+
+TRI = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
+PBRT = 'Scale -1 1 1 Camera "perspective"\nWorldBegin\n'
+CAMERA = (
+    '[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\n[materials.m]\ntype = "diffuse"\n'
+)
+
+
+def _scenes(root, mesh: str) -> dict[str, os.PathLike]:
+    """The same one-triangle scene in the three formats, its mesh named ``mesh``."""
+    scenes = root / "scenes"
+    scenes.mkdir(exist_ok=True)
+    toml = scenes / "s.toml"
+    toml.write_text(
+        CAMERA + f'[[shapes]]\ntype = "mesh"\nfile = "{mesh}"\nmaterial = "m"\n'
+    )
+    pbrt = scenes / "s.pbrt"
+    ply = mesh.replace(".obj", ".ply")
+    pbrt.write_text(PBRT + f'Shape "plymesh" "string filename" "{ply}"\n')
+    xml = scenes / "s.xml"
+    xml.write_text(f'<scene version="3.0.0"><shape type="obj"><string name="filename" '
+                   f'value="{mesh}"/></shape></scene>')  # fmt: skip
+    return {"toml": toml, "pbrt": pbrt, "xml": xml}
+
+
+def _meshes(folder) -> None:
+    folder.mkdir(exist_ok=True)
+    (folder / "tri.obj").write_text(TRI)
+    (folder / "tri.ply").write_text(
+        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+        "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+        "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"
+    )
+
+
+@pytest.mark.parametrize("fmt", ["toml", "pbrt", "xml"])
+def test_confine_refuses_files_outside_the_folder(tmp_path, fmt):
+    _meshes(tmp_path / "outside")
+    _meshes(tmp_path / "scenes")
+    outside = _scenes(tmp_path, "../outside/tri.obj")[fmt]
+    scene = luxel.load(outside)  # not confined: reads it
+    assert str((tmp_path / "outside").resolve()) in " ".join(scene.inputs)
+    with pytest.raises(LuxelError) as e:
+        luxel.load(outside, confine=tmp_path / "scenes")
+    msg = str(e.value)
+    assert "outside the folder the load is confined to" in msg and "tri." in msg, msg
+    assert msg.startswith(str(outside)), msg  # names the file that asked for it
+    inside = _scenes(tmp_path, "tri.obj")[fmt]
+    scene = luxel.load(inside, confine=tmp_path / "scenes")
+    assert scene.triangle_count() == 1
+    assert sorted(os.path.basename(p) for p in scene.inputs) == sorted(
+        [inside.name, "tri.ply" if fmt == "pbrt" else "tri.obj"]
+    )
+
+
+def test_confine_follows_symbolic_links(tmp_path):
+    _meshes(tmp_path / "outside")
+    path = _scenes(tmp_path, "tri.obj")["toml"]
+    (tmp_path / "scenes" / "tri.obj").symlink_to(tmp_path / "outside" / "tri.obj")
+    with pytest.raises(LuxelError, match="outside the folder"):
+        luxel.load(path, confine=tmp_path / "scenes")
+    # The scene file itself is a read too.
+    with pytest.raises(LuxelError, match="outside the folder"):
+        luxel.load(path, confine=tmp_path / "outside")
+
+
+def test_confine_covers_includes(tmp_path):
+    (tmp_path / "outside").mkdir()
+    (tmp_path / "outside" / "part.pbrt").write_text('Shape "sphere"\n')
+    (tmp_path / "outside" / "part.xml").write_text(
+        '<scene version="3.0.0"><shape type="sphere"/></scene>'
+    )
+    (tmp_path / "scenes").mkdir()
+    pbrt = tmp_path / "scenes" / "s.pbrt"
+    pbrt.write_text(
+        'Scale -1 1 1 Camera "perspective"\nWorldBegin\nInclude "../outside/part.pbrt"\n'
+    )
+    xml = tmp_path / "scenes" / "s.xml"
+    xml.write_text('<scene version="3.0.0"><include filename="../outside/part.xml"/>'
+                   "</scene>")  # fmt: skip
+    for path, where in ((pbrt, "line 3: Include"), (xml, "line 1")):
+        assert luxel.load(path).shapes
+        with pytest.raises(LuxelError) as e:
+            luxel.load(path, confine=tmp_path / "scenes")
+        assert where in str(e.value) and "outside the folder" in str(e.value)
+
+
+def test_confine_needs_a_folder_and_spares_the_default_scene(tmp_path):
+    with pytest.raises(LuxelError, match="no such folder to confine reads to"):
+        luxel.load(_scenes(tmp_path, "tri.obj")["toml"], confine=tmp_path / "nowhere")
+    assert luxel.load(None, confine=tmp_path).shapes  # luxel's own, not confined

@@ -24,7 +24,9 @@ Structure
     neither a default nor used as ``$name`` is an error listing the defaults.
     ``<include filename>`` inlines another scene file's children. ``<ref id>`` refers
     to a BSDF or texture declared anywhere with that ``id``. Relative file names are
-    resolved against the scene file's folder, then the including file's.
+    resolved as Mitsuba's file resolver does: against the folders ``<path value>``
+    elements name (relative to their file; the latest first, for what follows them),
+    then the scene file's folder; luxel also tries the including file's folder.
 
 Properties
     ``float integer boolean string`` (``value``), ``rgb`` (``"r, g, b"``, ``"r g b"`` or
@@ -93,6 +95,7 @@ import numpy as np
 from luxel.cameras import PerspectiveCamera
 from luxel.errors import LuxelError, warn
 from luxel.film.filters import BoxFilter, GaussianFilter, TentFilter
+from luxel.io.access import admit
 from luxel.io.images import read_image
 from luxel.io.meshes import load_mesh
 from luxel.lights import ConstantEnvironment, ImageEnvironment, PointLight
@@ -591,6 +594,7 @@ class _Loader:
         self.path = path
         self.source = str(path)
         self.base_dir = path.parent
+        self.search: list[Path] = []  # <path> folders, in the order declared
         self.reader = _Reader()
         self.defines = dict(defines or {})
         self.ids: dict[str, _Node] = {}
@@ -630,6 +634,9 @@ class _Loader:
         out: list[ET.Element] = []
         changed = False
         for child in list(elem):
+            if child.tag == "path" and elem.tag == "scene":
+                self._search_path(child, file)
+                continue  # read here, in document order: it affects what follows
             if child.tag != "include":
                 self._expand_includes(child, file, stack)
                 out.append(child)
@@ -646,10 +653,23 @@ class _Loader:
             self._check_root(inner)
             self._expand_includes(inner, path, [*stack, path])
             out.extend(inner)
-        if changed:
+        if changed or len(out) != len(elem):
             for child in list(elem):
                 elem.remove(child)
             elem.extend(out)
+
+    def _search_path(self, elem: ET.Element, file: Path) -> None:
+        """``<path value="../../common"/>``: a folder searched for the files named
+        after it, before the scene's own (Mitsuba's file resolver, to which each
+        ``<path>`` is prepended), relative to the file the element is in."""
+        at = self.where(elem)
+        value = elem.attrib.get("value")
+        if value is None:
+            raise _error(at, "<path> needs a value (a folder)")
+        folder = (file.parent / value).resolve()
+        if not folder.is_dir():
+            raise _error(at, f"<path> folder not found: {folder}")
+        self.search.append(folder)
 
     def _substitute(self, root: ET.Element) -> None:
         defaults: dict[str, str] = {}
@@ -690,10 +710,12 @@ class _Loader:
                 elem.attrib[key] = _PARAM_RE.sub(replace, value)
 
     def _resolve(self, name: str, at: _Where, *also: Path) -> Path:
-        for base in (self.base_dir, *also, Path(at.file).parent):
+        # Mitsuba's file resolver: the <path> folders, most recent first, then the
+        # scene's folder; luxel also tries the including file's folder.
+        for base in (*reversed(self.search), self.base_dir, *also, Path(at.file).parent):
             path = (base / name).resolve()
             if path.exists():
-                return path
+                return admit(path, file=at.file, element=f"line {at.line}")
         raise _error(at, f"file not found: {(self.base_dir / name).resolve()}")
 
     # -- plugin nodes --

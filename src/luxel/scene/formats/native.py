@@ -23,6 +23,7 @@ from luxel.cameras import PerspectiveCamera
 from luxel.errors import LuxelError
 from luxel.film.filters import make_filter
 from luxel.integrators import INTEGRATORS
+from luxel.io.access import admit
 from luxel.io.images import read_image
 from luxel.io.meshes import load_mesh
 from luxel.lights import LIGHTS, ImageEnvironment
@@ -153,6 +154,7 @@ def _vector(value: Any, n: int, table: _Table, key: str) -> tuple[float, ...]:
 
 def _resolve(base_dir: Path, name: str, table: _Table, key: str) -> Path:
     path = (base_dir / name).resolve()
+    admit(path, file=table.source, element=f"{table.element}.{key}")
     if not path.exists():
         raise table.error(f"file not found: {path}", key)
     return path

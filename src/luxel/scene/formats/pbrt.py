@@ -51,6 +51,7 @@ import numpy as np
 from luxel.cameras import PerspectiveCamera
 from luxel.errors import LuxelError, warn
 from luxel.film.filters import make_filter
+from luxel.io.access import admit
 from luxel.io.images import read_image
 from luxel.io.meshes import load_mesh
 from luxel.lights import ConstantEnvironment, ImageEnvironment, PointLight
@@ -61,6 +62,9 @@ from luxel.scene.model import MaterialEntry, RenderSettings, Scene, Shape
 from luxel.shapes.mesh import TriangleMesh, disk
 from luxel.textures import ImageTexture
 from luxel.util import transform as tf
+from luxel.util.limits import MAX_SCENE_TRIANGLES
+from luxel.util.memory import BYTES_PER_TRIANGLE
+from luxel.util.memory import check as check_memory
 
 __all__ = [
     "load_pbrt",
@@ -610,6 +614,7 @@ class _Loader:
         )
         self.active = "All"
         self.counter = 0
+        self.triangles = 0  # in the scene so far, instanced copies included
         self.include_depth = 0
 
     # ---- Driver --------------------------------------------------------------------
@@ -636,6 +641,8 @@ class _Loader:
         return scene
 
     def _file(self, path: Path, directive: Directive | None = None) -> None:
+        if directive is not None:
+            admit(path, file=directive.file, element=self._where(directive))
         try:
             text = path.read_text(encoding="utf-8")
         except FileNotFoundError:
@@ -677,13 +684,11 @@ class _Loader:
     def _resolve(self, d: Directive, name: str) -> Path:
         """A file named in ``d``: relative to its file, else to the main file."""
         p = Path(name)
-        if p.is_absolute():
-            return p
-        here = Path(d.file).parent / p
-        if here.exists():
-            return here
-        main = self.main.parent / p
-        return main if main.exists() else here
+        if not p.is_absolute():
+            here = Path(d.file).parent / p
+            main = self.main.parent / p
+            p = here if here.exists() or not main.exists() else main
+        return admit(p, file=d.file, element=self._where(d))
 
     def _directive(self, d: Directive) -> None:
         handler = getattr(self, f"_d_{d.name}", None)
@@ -817,12 +822,36 @@ class _Loader:
 
     def _d_ObjectInstance(self, d: Directive) -> None:
         name = d.args[0]
+        if self.current_object is not None:
+            # pbrt-v4 refuses it too; here it would also let an object instance itself
+            # (a list that grows while it is copied) or multiply nested fan-outs.
+            inside = next(k for k, v in self.objects.items() if v is self.current_object)
+            cycle = " (an object instancing itself)" if name == inside else ""
+            raise self._error(
+                d, f'ObjectInstance inside the definition of object "{inside}"{cycle}: '
+                "pbrt-v4 does not nest instances",
+            )  # fmt: skip
         if name not in self.objects:
             raise self._error(d, f'unknown object "{name}"')
+        # luxel flattens instances into copies: count them before copying, so that a
+        # file instancing a large object many times is an error, not an OOM kill.
+        self.triangles += sum(
+            s.mesh.triangle_count for s in self.objects[name] if s.mesh is not None
+        )
+        where = dict(file=d.file, element=self._where(d))
+        if self.triangles > MAX_SCENE_TRIANGLES:
+            raise LuxelError(
+                f"instancing makes {self.triangles:,} triangles, more than luxel renders "
+                f"({MAX_SCENE_TRIANGLES:,})",
+                **where,
+            )
+        check_memory(self.triangles * BYTES_PER_TRIANGLE,
+                     f"the scene's {self.triangles:,} triangles (instances are copied)",
+                     **where)  # fmt: skip
         m = self.state.ctm
         self.counter += 1
-        for s in self.objects[name]:
-            self._add(_transform_shape(s, m, f"{s.name}#{self.counter}"))
+        for s in self.objects[name]:  # counted above, so not through _add
+            self.shapes.append(_transform_shape(s, m, f"{s.name}#{self.counter}"))
 
     # ---- Options and ignored directives --------------------------------------------
 

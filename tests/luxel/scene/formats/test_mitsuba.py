@@ -92,6 +92,34 @@ def test_include(tmp_path):
     fails(tmp_path, '<include filename="missing.xml"/>', "file not found", "line 2")
 
 
+def test_path_elements_add_search_folders(tmp_path):
+    # Published test scenes reach shared meshes with <path value="../../common"/>.
+    (tmp_path / "common").mkdir()
+    (tmp_path / "common" / "tri.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    (tmp_path / "common" / "inc.xml").write_text(
+        '<scene version="3.0.0"><bsdf type="conductor" id="m"/></scene>'
+    )
+    scene_dir = tmp_path / "tests" / "a"
+    scene_dir.mkdir(parents=True)
+    obj = (
+        '<shape type="obj"><string name="filename" value="tri.obj"/><ref id="m"/></shape>'
+    )
+    s = load_mitsuba(write(scene_dir, '<path value="../../common"/>'
+                           '<include filename="inc.xml"/>' + obj))  # fmt: skip
+    assert s.shapes[0].mesh.triangle_count == 1
+    assert isinstance(s.materials["m"].material, Mirror)  # a default conductor
+    # The scene's own folder comes after the <path> folders; without one, not found.
+    (scene_dir / "tri.obj").write_text(
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n"
+    )
+    s = load_mitsuba(write(scene_dir, '<path value="../../common"/>'
+                           '<include filename="inc.xml"/>' + obj))  # fmt: skip
+    assert s.shapes[0].mesh.triangle_count == 1
+    fails(scene_dir, '<include filename="inc.xml"/>', "file not found", "inc.xml")
+    fails(scene_dir, '<path value="../nowhere"/>', "<path> folder not found", "line 2")
+    fails(scene_dir, "<path/>", "<path> needs a value")
+
+
 def test_version_and_root(tmp_path):
     with pytest.raises(LuxelError, match="version '0.6.0' is not supported"):
         load_mitsuba(write(tmp_path, SHAPE, version="0.6.0"))

@@ -301,6 +301,35 @@ def test_instances_are_flattened(tmp_path: Path) -> None:
     assert np.allclose(s.shapes[1].mesh.positions.mean(axis=0), (20, 0, 1))
 
 
+def test_an_object_instancing_itself_is_named(tmp_path: Path) -> None:
+    # It once copied a list while appending to it: memory grew until the OOM killer.
+    with pytest.raises(LuxelError, match=r'line 4: ObjectInstance "q": .*object "q" '
+                       r"\(an object instancing itself\)"):  # fmt: skip
+        load(tmp_path, HEADER + 'ObjectBegin "q" ' + QUAD + 'ObjectInstance "q"\n'
+             "ObjectEnd\n")  # fmt: skip
+    with pytest.raises(LuxelError, match='inside the definition of object "b"'):
+        load(tmp_path, HEADER + 'ObjectBegin "a" ' + QUAD + 'ObjectEnd\nObjectBegin "b" '
+             'ObjectInstance "a"\nObjectEnd\n')  # fmt: skip
+
+
+def test_instancing_fan_out_is_checked_before_copying(tmp_path: Path) -> None:
+    from luxel.util.memory import limited
+
+    lines = "".join('Translate 1 0 0 ObjectInstance "q"\n' for _ in range(1000))
+    text = HEADER + 'ObjectBegin "q" ' + QUAD + "ObjectEnd\n" + lines
+    assert load(tmp_path, text).triangle_count() == 2000
+    # 2000 triangles at ~768 bytes each do not fit in 1 MiB: refused at the instance
+    # that crosses the budget, naming it, before its copy is made.
+    with limited(1 << 20), pytest.raises(LuxelError) as info:
+        load(tmp_path, text)
+    msg = str(info.value)
+    assert "scene.pbrt: line " in msg and 'ObjectInstance "q"' in msg, msg
+    assert "--max-memory limit of 1.0 MiB" in msg, msg
+    line = int(msg.split("line ")[1].split(":")[0])
+    # 1 MiB holds 1365 triangles: the 683rd instance (on line 4 + 683) crosses it.
+    assert line == 4 + (1 << 20) // 768 // 2 + 1, msg
+
+
 def test_include_relative_to_including_file(tmp_path: Path) -> None:
     (tmp_path / "sub").mkdir()
     write(tmp_path, 'Include "geo/quad.pbrt"\n', "sub/part.pbrt")
