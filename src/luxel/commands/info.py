@@ -19,6 +19,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     i.add_argument(
         "scene", nargs="?", default=None, help="scene file (.toml, .pbrt or .xml)"
     )
+    i.add_argument(
+        "--confine",
+        default=None,
+        metavar="DIR",
+        help="refuse to read any file outside DIR while loading the scene",
+    )
     return i
 
 
@@ -29,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
 
     import luxel
 
-    scene = luxel.load(args.scene)
+    scene = luxel.load(args.scene, confine=args.confine)
     info = scene.summary()
     table = Table(title=str(info["source"]), show_header=False)
     table.add_column("what", style="bold")

@@ -19,6 +19,7 @@ __all__ = [
     "MAX_SPP",
     "SEED_RANGE",
     "MAX_SCENE_TRIANGLES",
+    "MAX_NESTING",
     "integer",
 ]
 
@@ -35,6 +36,10 @@ SEED_RANGE = (-(1 << 63), (1 << 63) - 1)
 #: with int32 (3 per triangle). The memory budget (luxel.util.memory) usually binds
 #: first: a triangle costs about 768 bytes while the scene is built.
 MAX_SCENE_TRIANGLES = 1 << 28
+#: Deepest nesting a scene file may have: TOML arrays and inline tables, Mitsuba XML
+#: elements. Real scenes nest a handful deep; the readers recurse per level, so the
+#: bound keeps them far from Python's recursion limit.
+MAX_NESTING = 64
 
 
 def integer(

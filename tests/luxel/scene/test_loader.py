@@ -21,21 +21,39 @@ def test_random_bytes_are_one_line(tmp_path, suffix):
 
 def test_a_toml_array_nested_100000_deep(tmp_path):
     path = tmp_path / "deep.toml"
-    path.write_text("a = " + "[" * 100_000 + "]" * 100_000 + "\n")
-    with pytest.raises(LuxelError, match="nested more deeply than luxel reads"):
+    path.write_text("a = 1\nb = " + "[" * 100_000 + "]" * 100_000 + "\n")
+    with pytest.raises(LuxelError, match=r"deep.toml: line 2: arrays or tables nested "
+                       r"more than 64 deep"):  # fmt: skip
         luxel.load(path)
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        # Brackets inside strings and comments do not nest; tables [[x]] do not either.
+        'a = "' + "[" * 200 + "\"\nb = '" + "{" * 200 + "'\n# " + "[" * 200 + "\n",
+        'a = """\n' + "[" * 200 + '\n"""\n' + "[[t]]\nx = " + "[" * 60 + "]" * 60 + "\n",
+    ],
+)
+def test_toml_nesting_counts_only_real_brackets(tmp_path, text):
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    with pytest.raises(LuxelError) as e:
+        luxel.load(path)
+    assert "nested" not in str(e.value)  # it parsed: what fails is the scene's content
 
 
 def test_mitsuba_elements_nested_2000_deep(tmp_path):
     path = tmp_path / "deep.xml"
     path.write_text(
-        '<scene version="3.0.0"><shape type="sphere">'
+        '<scene version="3.0.0"><shape type="sphere">\n'
         + '<bsdf type="twosided">' * 2000
         + '<bsdf type="diffuse"/>'
         + "</bsdf>" * 2000
         + "</shape></scene>"
     )
-    with pytest.raises(LuxelError, match="nested more deeply than luxel reads"):
+    with pytest.raises(LuxelError, match=r"deep.xml: line 2: elements nested more than "
+                       r"64 deep"):  # fmt: skip
         luxel.load(path)
 
 

@@ -111,6 +111,7 @@ from luxel.scene.model import MaterialEntry, RenderSettings, Scene, Shape
 from luxel.shapes.mesh import TriangleMesh, cube, disk, rectangle
 from luxel.textures import ImageTexture
 from luxel.util import transform as tf
+from luxel.util.limits import MAX_NESTING
 
 __all__ = ["load_mitsuba"]
 
@@ -183,13 +184,27 @@ class _Reader:
             raise LuxelError(f"cannot read file ({err.strerror})", file=file) from None
         builder = ET.TreeBuilder()
         parser = xml.parsers.expat.ParserCreate()
+        depth = 0
 
         def start(tag: str, attrs: dict[str, str]) -> None:
+            nonlocal depth
+            depth += 1
+            if depth > MAX_NESTING:  # the loader recurses per level: bound it here
+                raise LuxelError(
+                    f"elements nested more than {MAX_NESTING} deep",
+                    file=file,
+                    element=f"line {parser.CurrentLineNumber}",
+                )
             elem = builder.start(tag, attrs)
             self.where[id(elem)] = _Where(file, parser.CurrentLineNumber)
 
+        def end(tag: str) -> None:
+            nonlocal depth
+            depth -= 1
+            builder.end(tag)
+
         parser.StartElementHandler = start
-        parser.EndElementHandler = builder.end
+        parser.EndElementHandler = end
         try:
             parser.Parse(data, True)
         except xml.parsers.expat.ExpatError as err:

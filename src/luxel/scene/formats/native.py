@@ -11,6 +11,7 @@ Top-level tables: ``camera``, ``film``, ``sampler``, ``integrator``, ``materials
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from collections.abc import Mapping
 from dataclasses import replace
@@ -35,6 +36,7 @@ from luxel.textures import ImageTexture
 from luxel.textures.bump import BumpMap
 from luxel.textures.procedural import checkerboard_texture
 from luxel.util import transform as tf
+from luxel.util.limits import MAX_NESTING
 
 __all__ = ["load_toml", "scene_from_dict"]
 
@@ -52,6 +54,7 @@ def load_toml(path: str | Path) -> Scene:
         raise LuxelError(
             f"not a text file (byte {err.start} is not UTF-8)", file=path
         ) from None
+    _check_nesting(text, path)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
@@ -509,6 +512,32 @@ def _light(index: int, data: Any, base_dir: Path, source: str | None) -> Any:
         raise
     t.done()
     return light
+
+
+# The TOML tokens that matter for nesting: strings and comments (whose brackets do not
+# count) and the brackets themselves; everything else is skipped by finditer.
+_NESTING_TOKENS = re.compile(
+    r'"""[\s\S]*?"""|\'\'\'[\s\S]*?\'\'\'|"(?:\\.|[^"\\\n])*"|\'[^\'\n]*\'|#[^\n]*|[\[\]{}]'
+)
+
+
+def _check_nesting(text: str, path: Path) -> None:
+    """Refuse arrays and inline tables nested deeper than ``MAX_NESTING`` before
+    ``tomllib``, which recurses once per level, reads them."""
+    depth = 0
+    for m in _NESTING_TOKENS.finditer(text):
+        c = m.group()
+        if c in "[{":
+            depth += 1
+            if depth > MAX_NESTING:
+                line = text.count("\n", 0, m.start()) + 1
+                raise LuxelError(
+                    f"arrays or tables nested more than {MAX_NESTING} deep",
+                    file=path,
+                    element=f"line {line}",
+                )
+        elif c in "]}":
+            depth = max(depth - 1, 0)
 
 
 def scene_from_dict(

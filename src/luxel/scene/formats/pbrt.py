@@ -886,8 +886,21 @@ class _Loader:
     def _d_Camera(self, d: Directive) -> None:
         if d.args[0] != "perspective":
             raise self._error(d, "unsupported camera type (luxel has perspective)")
-        self.camera = (self.state.ctm.copy(), self._params(d), d)
-        self.named_cs["camera"] = np.linalg.inv(self.state.ctm)
+        ctm = self.state.ctm
+        # A singular camera transform (Scale 0 0 0 before Camera) has no inverse: there
+        # is no camera space to render from.
+        # An inverse beyond the camera's coordinate limit (1e30) counts as none.
+        with np.errstate(all="ignore"):  # cond of a singular matrix is inf
+            try:
+                inverse = np.linalg.inv(ctm)
+                singular = not (np.linalg.cond(ctm[:3, :3]) < 1e12
+                                and np.abs(inverse).max() < 1e30)  # fmt: skip
+            except np.linalg.LinAlgError:
+                singular = True
+        if singular:
+            raise self._error(d, "the camera transform is singular (a zero scale?)")
+        self.camera = (ctm.copy(), self._params(d), d)
+        self.named_cs["camera"] = inverse
 
     def _camera(self) -> PerspectiveCamera:
         if self.camera is None:

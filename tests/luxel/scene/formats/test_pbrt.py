@@ -301,6 +301,13 @@ def test_instances_are_flattened(tmp_path: Path) -> None:
     assert np.allclose(s.shapes[1].mesh.positions.mean(axis=0), (20, 0, 1))
 
 
+@pytest.mark.parametrize("scale", ["0 0 0", "1 0 1", "1e-300 1e-300 1e-300"])
+def test_a_singular_camera_transform_is_one_line(tmp_path: Path, scale: str) -> None:
+    with pytest.raises(LuxelError, match=r'line 1: Camera "perspective": the camera '
+                       r"transform is singular"):  # fmt: skip
+        load(tmp_path, f'Scale {scale} Camera "perspective"\nWorldBegin\n' + QUAD)
+
+
 def test_an_object_instancing_itself_is_named(tmp_path: Path) -> None:
     # It once copied a list while appending to it: memory grew until the OOM killer.
     with pytest.raises(LuxelError, match=r'line 4: ObjectInstance "q": .*object "q" '
