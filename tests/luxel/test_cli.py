@@ -151,3 +151,35 @@ def test_a_subcommand_imports_only_its_own_module():
     assert commands == {"luxel.commands.argtypes", "luxel.commands.common",
                         "luxel.commands.render"}  # fmt: skip
     assert not {m for m in loaded if m.startswith(("luxel.tools", "luxel.raster"))}
+
+
+@pytest.mark.skipif(os.name != "posix", reason="needs SIGINT")
+@pytest.mark.parametrize("delay", [0.2, 0.6, 1.5])
+def test_ctrl_c_while_starting_is_one_line_and_exit_130(tmp_path, delay):
+    import signal
+    import time
+
+    # luxel.cli imports in milliseconds (the package's names load lazily), so Ctrl-C
+    # while numpy and Numba load, the scene loads or kernels compile finds the CLI's
+    # handler in place.
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "luxel", "render", "-q", "-o", "out.png", "--spp", "4"],
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )  # fmt: skip
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    text = err.decode()
+    assert proc.returncode == 130, text
+    assert text.count("\n") == 1 and text.startswith("luxel: interrupted"), text
+    assert not (tmp_path / "out.png").exists()
+
+
+def test_importing_the_cli_does_not_load_the_renderer():
+    code = (
+        "import sys, luxel.cli; print('numba' in sys.modules, 'luxel.api' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)  # fmt: skip
+    assert out.stdout.split() == ["False", "False"]
