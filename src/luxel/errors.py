@@ -37,9 +37,7 @@ class LuxelError(Exception):
         super().__init__(str(self))
 
     def __str__(self) -> str:
-        parts = [p for p in (self.file, self.element) if p]
-        parts.append(self.problem)
-        return ": ".join(parts)
+        return _line(self.file, self.element, self.problem)
 
 
 class LuxelWarning(UserWarning):
@@ -56,6 +54,26 @@ def warn(
     element: str | None = None,
 ) -> None:
     """Issue a :class:`LuxelWarning` worded like a :class:`LuxelError`."""
-    parts = [str(p) for p in (file, element) if p]
-    parts.append(problem)
-    warnings.warn(": ".join(parts), LuxelWarning, stacklevel=2)
+    warnings.warn(_line(file, element, problem), LuxelWarning, stacklevel=2)
+
+
+#: Longest part of a message: names and values quoted from a file are cut to this.
+_MAX_PART = 400
+
+
+def _clean(text: str) -> str:
+    """``text`` safe to print on one line: control characters (newlines, terminal
+    escape sequences a hostile file might carry) shown escaped, and long quotes cut."""
+    if any(ord(c) < 32 or 127 <= ord(c) < 160 for c in text):
+        text = "".join(
+            c if not (ord(c) < 32 or 127 <= ord(c) < 160) else repr(c)[1:-1] for c in text
+        )
+    if len(text) > _MAX_PART:
+        text = f"{text[: _MAX_PART - 40]}... ({len(text)} characters)"
+    return text
+
+
+def _line(file: object, element: object, problem: str) -> str:
+    parts = [_clean(str(p)) for p in (file, element) if p]
+    parts.append(_clean(problem))
+    return ": ".join(parts)
