@@ -663,7 +663,10 @@ class _Loader:
                 raise _error(at, "<include> needs a filename")
             path = self._resolve(name, at, file.parent)
             if path in stack:
-                raise _error(at, f"<include> of {name!r} includes itself")
+                chain = [p.name for p in stack[stack.index(path):]]
+                raise _error(at, f"include cycle: {' -> '.join([*chain, path.name])}")
+            if len(stack) > 32:
+                raise _error(at, "includes nested more than 32 deep")
             inner = self.reader.parse(path, file=str(path), at=at)
             self._check_root(inner)
             self._expand_includes(inner, path, [*stack, path])

@@ -615,7 +615,7 @@ class _Loader:
         self.active = "All"
         self.counter = 0
         self.triangles = 0  # in the scene so far, instanced copies included
-        self.include_depth = 0
+        self.including = [self.main.resolve()]  # the files being read, outermost first
 
     # ---- Driver --------------------------------------------------------------------
 
@@ -800,11 +800,16 @@ class _Loader:
         self.named_cs["world"] = np.eye(4)
 
     def _d_Include(self, d: Directive) -> None:
-        if self.include_depth > 32:
-            raise self._error(d, "includes nested too deeply (a cycle?)")
-        self.include_depth += 1
-        self._file(Path(d.file).parent / d.args[0], d)
-        self.include_depth -= 1
+        path = Path(d.file).parent / d.args[0]
+        real = path.resolve()
+        if real in self.including:
+            chain = [p.name for p in self.including[self.including.index(real):]]
+            raise self._error(d, f"include cycle: {' -> '.join([*chain, real.name])}")
+        if len(self.including) > 32:
+            raise self._error(d, "includes nested more than 32 deep")
+        self.including.append(real)
+        self._file(path, d)
+        self.including.pop()
 
     _d_Import = _d_Include
 

@@ -120,6 +120,18 @@ def test_path_elements_add_search_folders(tmp_path):
     fails(scene_dir, "<path/>", "<path> needs a value")
 
 
+def test_include_cycles_are_named(tmp_path):
+    write(tmp_path, '<include filename="b.xml"/>', name="a.xml")
+    write(tmp_path, '<include filename="a.xml"/>', name="b.xml")
+    fails(tmp_path, '<include filename="a.xml"/>',
+          "include cycle: a.xml -> b.xml -> a.xml")  # fmt: skip
+    fails(
+        tmp_path,
+        '<include filename="scene.xml"/>',
+        "include cycle: scene.xml -> scene.xml",
+    )
+
+
 def test_version_and_root(tmp_path):
     with pytest.raises(LuxelError, match="version '0.6.0' is not supported"):
         load_mitsuba(write(tmp_path, SHAPE, version="0.6.0"))

@@ -308,6 +308,17 @@ def test_a_singular_camera_transform_is_one_line(tmp_path: Path, scale: str) -> 
         load(tmp_path, f'Scale {scale} Camera "perspective"\nWorldBegin\n' + QUAD)
 
 
+def test_include_cycles_are_named(tmp_path: Path) -> None:
+    write(tmp_path, 'Include "b.pbrt"\n', "a.pbrt")
+    write(tmp_path, QUAD + 'Include "a.pbrt"\n', "b.pbrt")
+    with pytest.raises(LuxelError) as e:
+        load(tmp_path, HEADER + 'Include "a.pbrt"\n')
+    assert str(e.value).endswith("include cycle: a.pbrt -> b.pbrt -> a.pbrt"), e.value
+    assert "b.pbrt: line 2: Include" in str(e.value)
+    with pytest.raises(LuxelError, match="include cycle: scene.pbrt -> scene.pbrt"):
+        load(tmp_path, HEADER + 'Include "scene.pbrt"\n')
+
+
 def test_an_object_instancing_itself_is_named(tmp_path: Path) -> None:
     # It once copied a list while appending to it: memory grew until the OOM killer.
     with pytest.raises(LuxelError, match=r'line 4: ObjectInstance "q": .*object "q" '
