@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from luxel.commands.argtypes import finite_float
+from luxel.commands.common import check_outputs
 from luxel.errors import LuxelError
 from luxel.io.images import read_image, write_image
 from luxel.textures.bump import bake_derivative_map, bake_normal_map
@@ -84,6 +85,12 @@ def run(args: argparse.Namespace) -> int:
         ".exr"
     ):
         raise LuxelError("a derivative map needs a float .exr", file=args.derivative_map)
+    outputs = {
+        "the derivative map": args.derivative_map,
+        "the normal map": args.normal_map,
+    }
+    check_outputs({k: Path(v) for k, v in outputs.items() if v is not None},
+                  {args.height: "the height map"})  # fmt: skip
     rgb = read_image(args.height, srgb=False)
     heights = rgb.astype(np.float64).mean(axis=2)
     if args.derivative_map is not None:

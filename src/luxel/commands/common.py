@@ -1,15 +1,18 @@
 """What every subcommand shares: the parser that reports a usage error on one line,
-the exit status of bad input, and usage errors found after parsing."""
+the exit status of bad input, usage errors found after parsing, and the refusal to
+write an output over an input."""
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+from pathlib import Path
 from typing import NoReturn
 
 from luxel.errors import LuxelError
 
-__all__ = ["EXIT_BAD_INPUT", "Parser", "usage_error"]
+__all__ = ["EXIT_BAD_INPUT", "Parser", "check_outputs", "usage_error"]
 
 #: Exit status of every error the user can fix: bad options, files, scenes.
 EXIT_BAD_INPUT = 2
@@ -57,3 +60,32 @@ def usage_error(args: argparse.Namespace, message: str) -> LuxelError:
         To raise; the CLI prints it on one line and exits with ``EXIT_BAD_INPUT``.
     """
     return LuxelError(f"{message} (see 'luxel {args.command} --help')")
+
+
+def check_outputs(outputs: dict[str, Path], inputs: dict[str, str]) -> None:
+    """Refuse an output that is a file the command reads, or another output.
+
+    Parameters
+    ----------
+    outputs
+        What each output is (``"the output image"``) and its path.
+    inputs
+        Paths read, and what each is (``"a file the scene reads"``): a scene's
+        ``inputs``, a checkpoint, a height map.
+
+    Raises
+    ------
+    LuxelError
+        Naming the output and what it would overwrite.
+    """
+    read = {os.path.realpath(p): what for p, what in inputs.items()}
+    seen: dict[str, str] = {}
+    for what, path in outputs.items():
+        real = os.path.realpath(path)
+        if real in read:
+            raise LuxelError(
+                f"{what} would overwrite {read[real]}: choose another file", file=path
+            )
+        if real in seen:
+            raise LuxelError(f"{what} and {seen[real]} are the same file", file=path)
+        seen[real] = what

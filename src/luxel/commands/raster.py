@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from luxel.commands.argtypes import finite_float, positive_int, resolution
+from luxel.commands.common import check_outputs
 from luxel.textures.bump import BUMP_METHODS
 
 __all__ = ["add_parser", "run"]
@@ -106,6 +107,8 @@ def run(args: argparse.Namespace) -> int:
         frames=args.frames,
     )
     out = Path(args.output)
+    check_outputs({"the output image": out},
+                  dict.fromkeys(scene.inputs, "a file the scene reads"))  # fmt: skip
     pixels = result.pixels
     exposure = scene.settings.exposure if args.exposure is None else args.exposure
     if args.show == "normal" and out.suffix.lower() != ".exr":

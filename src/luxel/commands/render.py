@@ -27,7 +27,7 @@ from luxel.commands.argtypes import (
     positive_int,
     resolution,
 )
-from luxel.commands.common import usage_error
+from luxel.commands.common import check_outputs, usage_error
 
 __all__ = ["IMAGE_OPTIONS", "add_parser", "image_argv", "run"]
 
@@ -367,25 +367,6 @@ def _say_restored(
     sys.stderr.write(f"luxel: resuming {args.resume} with {what}{note}\n")
 
 
-def _check_outputs(outputs: dict[str, Path], inputs: dict[str, str]) -> None:
-    """Refuse an output that is a file the render reads, or another output."""
-    import os
-
-    from luxel.errors import LuxelError
-
-    read = {os.path.realpath(p): what for p, what in inputs.items()}
-    seen: dict[str, str] = {}
-    for what, path in outputs.items():
-        real = os.path.realpath(path)
-        if real in read:
-            raise LuxelError(
-                f"{what} would overwrite {read[real]}: choose another file", file=path
-            )
-        if real in seen:
-            raise LuxelError(f"{what} and {seen[real]} are the same file", file=path)
-        seen[real] = what
-
-
 # Whether to say "compiling kernels". Numba has no public way to ask whether a
 # function's compiled code is in its disk cache, and the names of its cache files are
 # its own business; so the CLI keeps its own record: a marker file per integrator,
@@ -507,7 +488,7 @@ def run(args: argparse.Namespace) -> int:
         inputs[args.resume] = "the checkpoint resumed"
     if args.cache_file is not None:
         inputs[args.cache_file] = "the cache file"
-    _check_outputs(outputs, inputs)
+    check_outputs(outputs, inputs)
     diagnostics = _diagnostics_setup(args, scene)
     options = dict(args.option)
     show = not args.quiet and args.pixel is None

@@ -39,3 +39,17 @@ def test_luxel_bake_bad_input_is_one_line(tmp_path, capsys):
     assert len(errors) == 3 and all(e.startswith("luxel: error:") for e in errors)
     assert "nothing to bake" in errors[1] and ".exr" in errors[2]
     assert not list(tmp_path.iterdir())
+
+
+def test_luxel_bake_does_not_overwrite_its_height_map(tmp_path, capsys):
+    from luxel.cli import main
+    from luxel.io.images import write_image
+
+    src = tmp_path / "height.png"
+    write_image(src, np.full((4, 4, 3), 0.5, np.float32), srgb=False)
+    before = src.read_bytes()
+    assert main(["bake", str(src), "--normal-map", str(src)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith("height.png: the normal map would overwrite the height map: "
+                        "choose another file"), err  # fmt: skip
+    assert src.read_bytes() == before

@@ -663,7 +663,7 @@ class _Loader:
                 raise _error(at, "<include> needs a filename")
             path = self._resolve(name, at, file.parent)
             if path in stack:
-                chain = [p.name for p in stack[stack.index(path):]]
+                chain = [p.name for p in stack[stack.index(path) :]]
                 raise _error(at, f"include cycle: {' -> '.join([*chain, path.name])}")
             if len(stack) > 32:
                 raise _error(at, "includes nested more than 32 deep")

@@ -803,7 +803,7 @@ class _Loader:
         path = Path(d.file).parent / d.args[0]
         real = path.resolve()
         if real in self.including:
-            chain = [p.name for p in self.including[self.including.index(real):]]
+            chain = [p.name for p in self.including[self.including.index(real) :]]
             raise self._error(d, f"include cycle: {' -> '.join([*chain, real.name])}")
         if len(self.including) > 32:
             raise self._error(d, "includes nested more than 32 deep")
