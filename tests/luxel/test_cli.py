@@ -161,9 +161,9 @@ def test_ctrl_c_while_starting_is_one_line_and_exit_130(tmp_path, delay):
 
     # luxel.cli imports in milliseconds (the package's names load lazily), so Ctrl-C
     # while numpy and Numba load, the scene loads or kernels compile finds the CLI's
-    # handler in place.
+    # handler in place. (The render is far too long to end before the signal.)
     proc = subprocess.Popen(
-        [sys.executable, "-m", "luxel", "render", "-q", "-o", "out.png", "--spp", "4"],
+        [sys.executable, "-m", "luxel", "render", "-q", "-o", "out.png", "--spp", "99999"],
         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )  # fmt: skip
@@ -172,8 +172,8 @@ def test_ctrl_c_while_starting_is_one_line_and_exit_130(tmp_path, delay):
     _, err = proc.communicate(timeout=120)
     text = err.decode()
     assert proc.returncode == 130, text
+    # Before the first pass: "interrupted"; after it, the partial image is named.
     assert text.count("\n") == 1 and text.startswith("luxel: interrupted"), text
-    assert not (tmp_path / "out.png").exists()
 
 
 def test_importing_the_cli_does_not_load_the_renderer():
