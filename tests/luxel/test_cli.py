@@ -163,7 +163,7 @@ def test_ctrl_c_while_starting_is_one_line_and_exit_130(tmp_path, delay):
     # while numpy and Numba load, the scene loads or kernels compile finds the CLI's
     # handler in place. (The render is far too long to end before the signal.)
     proc = subprocess.Popen(
-        [sys.executable, "-m", "luxel", "render", "-q", "-o", "out.png", "--spp", "99999"],
+        [sys.executable, "-m", "luxel", "render", "-q", "-o", "o.png", "--spp", "99999"],
         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )  # fmt: skip
