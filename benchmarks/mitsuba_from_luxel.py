@@ -79,9 +79,7 @@ def to_mitsuba(
                 "type": "diffuse",
                 "reflectance": {
                     "type": "bitmap",
-                    "bitmap": mi.Bitmap(
-                        np.array(entry.texture.texels, np.float32) * scale
-                    ),
+                    "bitmap": mi.Bitmap(entry.texture.linear() * np.float32(scale)),
                     "raw": True,
                 },
             }

@@ -20,6 +20,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from luxel.io.images import decode_tables
 from luxel.kernel.registry import current_plugins
 
 __all__ = [
@@ -127,13 +128,20 @@ class SceneData(NamedTuple):
         material's row and its cells (1: the texel's mean; 3: its RGB). The surface
         step writes the texel over the row's values (``luxel.integrators.surface``).
     tex_texels : (sum of W*H*3,) float32
-        All textures' linear RGB texels, concatenated, row 0 = top of the image (v = 1).
+        Float textures' linear RGB texels, concatenated, row 0 = top of the image
+        (v = 1).
+    tex_texels8 : (sum of W*H*3,) uint8
+        8-bit textures' codes (as their files store them), laid out likewise.
+    tex_lut : (2, 256) float32
+        Linear value of each 8-bit code: row 0 sRGB-encoded, row 1 ``code / 255``
+        (``luxel.io.images.decode_tables``).
     tex_kind : (X,) int32
         Texture plugin tag of each texture (``luxel.textures.texture``).
-    tex_info : (X, 8) float64
-        Per texture: offset into ``tex_texels`` (in floats), width, height, filter
-        (0 nearest, 1 bilinear), and the uv mapping su, sv, du, dv (see
-        ``luxel.textures.image``).
+    tex_info : (X, 9) float64
+        Per texture: offset (in values, into ``tex_texels`` or ``tex_texels8``), width,
+        height, filter (0 nearest, 1 bilinear), the uv mapping su, sv, du, dv, and the
+        encoding (0 float32 in ``tex_texels``; 1 sRGB, 2 linear codes in
+        ``tex_texels8``) (see ``luxel.textures.image``).
     mat_bump : (M,) int32
         Bump map of each material (a row of ``bump_info``), or -1.
     bump_texels : (sum of W*H*C,) float32
@@ -206,6 +214,8 @@ class SceneData(NamedTuple):
     mat_tex: np.ndarray
     tex_bind: np.ndarray
     tex_texels: np.ndarray
+    tex_texels8: np.ndarray
+    tex_lut: np.ndarray
     tex_kind: np.ndarray
     tex_info: np.ndarray
     mat_bump: np.ndarray
@@ -279,8 +289,10 @@ def empty_scene_data(*, geom: Geometry | None = None, **fields) -> SceneData:
         mat_tex=np.zeros(2, np.int32),
         tex_bind=np.zeros((0, 3), np.int32),
         tex_texels=np.zeros(3, np.float32),
+        tex_texels8=np.zeros(3, np.uint8),
+        tex_lut=decode_tables(),
         tex_kind=np.zeros(1, np.int32),
-        tex_info=np.array([[0, 0, 0, 1, 1, 1, 0, 0]], np.float64),  # empty: black
+        tex_info=np.array([[0, 0, 0, 1, 1, 1, 0, 0, 0]], np.float64),  # empty: black
         mat_bump=np.full(1, -1, np.int32),
         bump_texels=np.zeros(1, np.float32),
         bump_info=np.array([[0, 1, 1, 0, 0, 0, 1, 1, 0, 0, 0]], np.float64),

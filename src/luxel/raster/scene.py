@@ -312,7 +312,14 @@ def _interleave(parts: list[np.ndarray]) -> NDArray[np.float32]:
     return np.ascontiguousarray(np.concatenate(parts, axis=1), np.float32)
 
 
-def _shape_draw(shape: Shape, entry: MaterialEntry, method: str | None) -> Draw:
+def _shape_draw(
+    shape: Shape,
+    entry: MaterialEntry,
+    method: str | None,
+    linear: dict[int, NDArray[np.float32]],
+) -> Draw:
+    """The draw of one shape; ``linear`` holds each texture's float32 texels by the
+    texture's id, decoded once however many shapes use it."""
     bump = entry.bump
     wants_tangents = bump is not None and bump.source == BUMP_NORMAL
     mesh_tangents = None
@@ -366,7 +373,11 @@ def _shape_draw(shape: Shape, entry: MaterialEntry, method: str | None) -> Draw:
     texture = None
     tex = entry.base_texture
     if tex is not None:
-        texture = tex.texels
+        # The preview uploads float32 texels (8-bit textures keep codes for the
+        # kernels; luxel.textures.image).
+        if id(tex) not in linear:
+            linear[id(tex)] = tex.linear()
+        texture = linear[id(tex)]
         h, w = texture.shape[:2]
         uniforms.update(
             has_texture=1,
@@ -527,7 +538,10 @@ def prepare(
         )
     if scene.camera.lens_radius > 0.0:
         notes.append("thin-lens camera drawn as its pinhole (no depth of field)")
-    draws = [_shape_draw(s, scene.materials[s.material], method) for s in scene.shapes]
+    linear: dict[int, NDArray[np.float32]] = {}
+    draws = [
+        _shape_draw(s, scene.materials[s.material], method, linear) for s in scene.shapes
+    ]
     lights = _lights(scene, draws, notes)
     memory = Memory(textures=_texture_bytes(draws))
     lo = np.full(3, np.inf)

@@ -62,7 +62,7 @@ def update_digest(value: Any, h: Any) -> None:
     if isinstance(value, np.ndarray):
         a = np.ascontiguousarray(value)
         h.update(f"{a.dtype.str}{a.shape}".encode())
-        h.update(a.tobytes())
+        h.update(a.reshape(-1).view(np.uint8))  # its bytes, not copied as tobytes()
     elif isinstance(value, tuple):
         for v in value:
             update_digest(v, h)

@@ -63,7 +63,7 @@ def compile_scene(scene: Scene) -> SceneData:
             bumps.append(entry.bump)
     if not rows:
         raise LuxelError("the scene defines no materials", file=where)
-    tex_texels, tex_info, tex_kind = build_textures(textures)
+    texture_tables = build_textures(textures)
     bump_texels, bump_info = build_bump_table(bumps)
 
     # ---- Shapes ----------------------------------------------------------------------
@@ -171,12 +171,10 @@ def compile_scene(scene: Scene) -> SceneData:
         mat_params=np.stack(rows).astype(np.float64),
         mat_tex=mat_tex,
         tex_bind=np.asarray(tex_bind, np.int32).reshape(-1, 3),
-        tex_texels=tex_texels,
         mat_bump=mat_bump,
         bump_texels=bump_texels,
         bump_info=bump_info,
-        tex_info=tex_info,
-        tex_kind=tex_kind,
+        **texture_tables._asdict(),
         camera=scene.camera.params(),
         scene_radius=radius,
         scene_center=center,

@@ -13,17 +13,47 @@ import operator
 
 from luxel.errors import LuxelError
 
-__all__ = ["MAX_SIDE", "MAX_PIXELS", "MAX_SPP", "SEED_RANGE", "integer"]
+__all__ = [
+    "MAX_SIDE",
+    "MAX_PIXELS",
+    "MAX_IMAGE_PIXELS",
+    "MAX_SPP",
+    "SEED_RANGE",
+    "check_image_size",
+    "integer",
+]
 
 #: Longest side of a film in pixels.
 MAX_SIDE = 65536
 #: Most pixels in one film: 2^28 (16384 x 16384); the film's running sums take
 #: 32 bytes a pixel, 8 GiB at this size.
 MAX_PIXELS = 1 << 28
+#: Most pixels in one image file luxel reads (textures, bump and environment maps), 2^28
+#: (16384 x 16384), checked on the file's header before any pixel is decoded. At the
+#: limit an 8-bit RGB texture keeps 768 MiB (3 bytes a pixel, as stored) and a float
+#: one (EXR, HDR, 16-bit PNG) 3 GiB (linear float32 RGB, 12 bytes a pixel).
+MAX_IMAGE_PIXELS = 1 << 28
 #: Most samples per pixel: sample indices are 32-bit inside the samplers' hashes.
 MAX_SPP = (1 << 31) - 1
 #: Seeds are 64-bit signed integers in the kernels.
 SEED_RANGE = (-(1 << 63), (1 << 63) - 1)
+
+
+def check_image_size(
+    width: int, height: int, *, file: object = None, element: str | None = None
+) -> None:
+    """A one-line LuxelError unless an image of ``width`` x ``height`` may be decoded:
+    both sides at least 1 and at most :data:`MAX_IMAGE_PIXELS` pixels in all."""
+    if width < 1 or height < 1:
+        raise LuxelError(f"image size {width} x {height} is empty", file=file,
+                         element=element)  # fmt: skip
+    if width * height > MAX_IMAGE_PIXELS:
+        raise LuxelError(
+            f"image of {width} x {height} pixels is over the limit of "
+            f"{MAX_IMAGE_PIXELS} pixels (2^28, luxel.util.limits.MAX_IMAGE_PIXELS)",
+            file=file,
+            element=element,
+        )
 
 
 def integer(

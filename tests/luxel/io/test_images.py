@@ -1,8 +1,11 @@
-"""Image I/O: round trips through files, row order, atomic writes, the RGBE reader."""
+"""Image I/O: round trips through files, row order, atomic writes, the RGBE reader, the
+precision images are kept at, and the limits and damaged files readers refuse."""
 
 import io
 import math
 import os
+import struct
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +15,19 @@ from PIL import Image as PILImage
 
 from luxel.errors import LuxelError
 from luxel.io import images
-from luxel.io.images import decode_image, encode_png, read_image, to_srgb8, write_image
+from luxel.io.images import (
+    ENCODINGS_8BIT,
+    decode_image,
+    decode_table,
+    decode_tables,
+    encode_png,
+    read_image,
+    read_image_stored,
+    stored_to_linear,
+    to_srgb8,
+    write_image,
+)
+from luxel.util import limits
 from luxel.util.color import srgb_to_linear
 
 
@@ -269,3 +284,184 @@ def test_hdr_orientation_exposure_and_errors(tmp_path):
     (tmp_path / "c.pic").write_bytes((tmp_path / "c.pic").read_bytes()[:-7])
     with pytest.raises(LuxelError, match=r"c\.pic.*truncated"):
         read_image(tmp_path / "c.pic")
+
+
+# ---- stored precision -----------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", ["a.png", "a.bmp", "a.tga", "a.jpg", "p.png", "g.png"])
+@pytest.mark.parametrize("srgb", [True, False])
+def test_8_bit_files_keep_their_codes(tmp_path, name, srgb):
+    rgb8 = np.random.default_rng(10).integers(0, 256, (9, 13, 3)).astype(np.uint8)
+    im = PILImage.fromarray(rgb8, "RGB")
+    if name == "p.png":
+        im = im.quantize(32)
+    elif name == "g.png":
+        im = im.convert("L")
+    im.save(tmp_path / name)
+    pixels, encoding = read_image_stored(tmp_path / name, srgb=srgb)
+    assert pixels.dtype == np.uint8 and pixels.shape == (9, 13, 3)
+    assert encoding == ("srgb8" if srgb else "linear8")
+    with PILImage.open(tmp_path / name) as back:
+        np.testing.assert_array_equal(pixels, np.asarray(back.convert("RGB")))
+    # The float decode of the same file is the previous one (5830867), bit for bit:
+    # the whole image in float64, then float32.
+    with PILImage.open(tmp_path / name) as back:
+        a = np.asarray(back.convert("RGB"), dtype=np.float64) / 255.0
+    before = (srgb_to_linear(a) if srgb else a).astype(np.float32)
+    np.testing.assert_array_equal(read_image(tmp_path / name, srgb=srgb), before)
+    np.testing.assert_array_equal(stored_to_linear(pixels, encoding), before)
+
+
+def test_decode_tables_round_each_code_once():
+    codes = np.arange(256) / 255.0
+    np.testing.assert_array_equal(
+        decode_table("srgb8"), srgb_to_linear(codes).astype(np.float32)
+    )
+    np.testing.assert_array_equal(decode_table("linear8"), codes.astype(np.float32))
+    assert decode_table("srgb8")[255] == 1.0 and decode_table("srgb8")[0] == 0.0
+    tables = decode_tables()
+    assert tables.flags.writeable and tables.shape == (2, 256)
+    np.testing.assert_array_equal(
+        tables[ENCODINGS_8BIT.index("linear8")], codes.astype(np.float32)
+    )
+    with pytest.raises(ValueError):
+        decode_table("float32")
+
+
+def test_float_files_are_float32(tmp_path):
+    write_image(tmp_path / "a.exr", np.full((2, 3, 3), 0.5, np.float32))
+    grey16 = np.array([[0, 1000], [40000, 65535]], np.uint16)
+    PILImage.fromarray(grey16).save(tmp_path / "g16.png")
+    _write_hdr(tmp_path / "a.hdr", _to_rgbe(np.ones((2, 9, 3))), rle=False)
+    for name in ("a.exr", "g16.png", "a.hdr"):
+        pixels, encoding = read_image_stored(tmp_path / name)
+        assert encoding == "float32" and pixels.dtype == np.float32, name
+
+
+def test_pillow_images_are_copied_out_in_strips(tmp_path, monkeypatch):
+    """A strip of a few rows at a time (here 2: the width is 13 pixels of 4 bytes)
+    gives the whole-image conversion, palettes and 16 bits included."""
+    monkeypatch.setattr(images, "_STRIP_BYTES", 2 * 13 * 4)
+    rng = np.random.default_rng(11)
+    rgb8 = rng.integers(0, 256, (9, 13, 3)).astype(np.uint8)
+    PILImage.fromarray(rgb8).convert("RGBA").save(tmp_path / "a.tga")
+    PILImage.fromarray(rgb8).save(tmp_path / "a.bmp")
+    np.testing.assert_array_equal(read_image_stored(tmp_path / "a.tga")[0], rgb8)
+    np.testing.assert_array_equal(read_image_stored(tmp_path / "a.bmp")[0], rgb8)
+    grey16 = rng.integers(0, 65536, (9, 13)).astype(np.uint16)
+    PILImage.fromarray(grey16).save(tmp_path / "g16.png")
+    expected = srgb_to_linear(grey16 / 65535.0).astype(np.float32)
+    np.testing.assert_array_equal(read_image(tmp_path / "g16.png")[..., 2], expected)
+
+
+# ---- limits and damaged files ---------------------------------------------------------
+
+
+def _one_line_error(path, match):
+    with pytest.raises(LuxelError, match=match) as info:
+        read_image(path)
+    assert "\n" not in str(info.value)
+    assert str(info.value).startswith(str(path))  # names the file
+    return info.value
+
+
+def _png_header(width, height):
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
+    crc = zlib.crc32(ihdr, zlib.crc32(b"IHDR"))
+    return (
+        b"\x89PNG\r\n\x1a\n"
+        + struct.pack(">I", 13)
+        + b"IHDR"
+        + ihdr
+        + struct.pack(">I", crc)
+    )
+
+
+def test_a_png_over_the_pixel_limit_is_refused_from_its_header(tmp_path):
+    (tmp_path / "bomb.png").write_bytes(_png_header(100_000, 100_000) + b"\0" * 64)
+    err = _one_line_error(
+        tmp_path / "bomb.png",
+        r"bomb\.png: IHDR: image of 100000 x 100000 pixels is over the limit of "
+        r"268435456 pixels \(2\^28",
+    )
+    assert err.element == "IHDR"
+    assert limits.MAX_IMAGE_PIXELS == 1 << 28
+
+
+def test_a_png_declaring_more_than_its_data_holds(tmp_path):
+    # 16384 x 16384 is within the limit; 40 bytes of zlib data cannot hold 805 MB.
+    idat = zlib.compress(b"\0" * 1000)
+    crc = zlib.crc32(idat, zlib.crc32(b"IDAT"))
+    body = struct.pack(">I", len(idat)) + b"IDAT" + idat + struct.pack(">I", crc)
+    (tmp_path / "thin.png").write_bytes(_png_header(16384, 16384) + body)
+    _one_line_error(tmp_path / "thin.png", r"thin\.png: IDAT: .* cannot hold 16384 x")
+
+
+def test_a_truncated_png_is_one_line(tmp_path):
+    rgb8 = np.random.default_rng(12).integers(0, 256, (64, 64, 3)).astype(np.uint8)
+    buf = io.BytesIO()
+    PILImage.fromarray(rgb8).save(buf, format="PNG")
+    (tmp_path / "cut.png").write_bytes(buf.getvalue()[: len(buf.getvalue()) // 2])
+    _one_line_error(tmp_path / "cut.png", r"cut\.png: IDAT: truncated")
+    with pytest.raises(LuxelError, match="cannot decode image.*truncated"):
+        decode_image(buf.getvalue()[:-100])
+
+
+def test_a_bmp_over_the_limit_is_refused_before_decoding(tmp_path):
+    # BITMAPFILEHEADER and BITMAPINFOHEADER of a 20000 x 20000 24-bit image, no pixels.
+    info = struct.pack("<IiiHHIIiiII", 40, 20000, 20000, 1, 24, 0, 0, 2835, 2835, 0, 0)
+    (tmp_path / "big.bmp").write_bytes(b"BM" + struct.pack("<IHHI", 54, 0, 0, 54) + info)
+    _one_line_error(
+        tmp_path / "big.bmp", r"big\.bmp: BMP header: image of 20000 x 20000 pixels"
+    )
+
+
+def test_pillows_own_limit_gives_way_to_luxels_and_is_restored(tmp_path, monkeypatch):
+    """With Pillow's limit at 10 pixels, Pillow itself refuses an 8 x 8 image; luxel
+    reads it (its one limit is MAX_IMAGE_PIXELS) and leaves the user's setting."""
+    monkeypatch.setattr(PILImage, "MAX_IMAGE_PIXELS", 10)
+    PILImage.new("RGB", (8, 8), (10, 20, 30)).save(tmp_path / "c.jpg")
+    with pytest.raises(PILImage.DecompressionBombError):
+        PILImage.open(tmp_path / "c.jpg")
+    pixels, _ = read_image_stored(tmp_path / "c.jpg")
+    assert pixels.shape == (8, 8, 3)
+    assert PILImage.MAX_IMAGE_PIXELS == 10
+
+
+@pytest.mark.parametrize(
+    ("name", "element"),
+    [("a.png", "IHDR"), ("a.jpg", "JPEG header"), ("a.bmp", "BMP header"),
+     ("a.exr", "dataWindow"), ("a.hdr", "resolution line")],
+)  # fmt: skip
+def test_every_format_checks_the_limit(tmp_path, monkeypatch, name, element):
+    rgb = np.full((5, 9, 3), 0.5, np.float32)
+    if name == "a.hdr":
+        _write_hdr(tmp_path / name, _to_rgbe(rgb), rle=False)
+    elif name == "a.exr":
+        write_image(tmp_path / name, rgb)
+    else:
+        PILImage.new("RGB", (9, 5)).save(tmp_path / name)
+    monkeypatch.setattr(limits, "MAX_IMAGE_PIXELS", 44)
+    err = _one_line_error(tmp_path / name, "of 9 x 5 pixels is over the limit of 44 ")
+    assert err.element == element
+    monkeypatch.setattr(limits, "MAX_IMAGE_PIXELS", 45)
+    assert read_image(tmp_path / name).shape == (5, 9, 3)
+
+
+def test_hdr_header_claims_are_checked_before_allocating(tmp_path):
+    head = b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n"
+    (tmp_path / "huge.hdr").write_bytes(head + b"-Y 100000 +X 100000\n" + b"\2\2" * 8)
+    err = _one_line_error(
+        tmp_path / "huge.hdr", "image of 100000 x 100000 pixels is over the limit"
+    )
+    assert err.element == "resolution line"
+    (tmp_path / "thin.hdr").write_bytes(head + b"-Y 8000 +X 8000\n" + b"\2\2" * 8)
+    _one_line_error(tmp_path / "thin.hdr", "16 bytes of scanline data cannot hold 8000")
+    (tmp_path / "digits.hdr").write_bytes(head + b"-Y " + b"9" * 400 + b" +X 2\n")
+    _one_line_error(tmp_path / "digits.hdr", "unsupported Radiance resolution line")
+    for value in (b"0", b"-1", b"nan", b"x"):
+        (tmp_path / "e.hdr").write_bytes(
+            b"#?RADIANCE\nEXPOSURE=" + value + b"\n\n-Y 1 +X 1\n\0\0\0\0"
+        )
+        _one_line_error(tmp_path / "e.hdr", "EXPOSURE must be a positive number")

@@ -21,30 +21,24 @@ def test_cell_centres_follow_parity_from_the_bottom_left(nu, nv):
     tex = checkerboard_texture(C0, C1, nu, nv)
     assert isinstance(tex, ImageTexture) and tex.filter == "nearest"
     assert tex.texels.shape == (nv, nu, 3) and tex.texels.dtype == np.float32
-    texels, info = build_texture_table([tex])
+    tables = build_texture_table([tex])
     for i in range(nu):
         for j in range(nv):
             u, v = (i + 0.5) / nu, (j + 0.5) / nv
-            got = texture_lookup(texels, info, 0, u, v)
+            got = texture_lookup(*tables, 0, u, v)
             np.testing.assert_array_equal(got, _expected(i, j))
             # Repeats with period 1 (and negative coordinates wrap the same way).
             np.testing.assert_array_equal(
-                texture_lookup(texels, info, 0, u - 2.0, v + 3.0), _expected(i, j)
+                texture_lookup(*tables, 0, u - 2.0, v + 3.0), _expected(i, j)
             )
 
 
 def test_origin_cell_is_color0_and_top_left_row_order():
     tex = checkerboard_texture(C0, C1, 2, 3)
-    texels, info = build_texture_table([tex])
-    np.testing.assert_array_equal(
-        texture_lookup(texels, info, 0, 1e-6, 1e-6), _expected(0, 0)
-    )
-    np.testing.assert_array_equal(
-        texture_lookup(texels, info, 0, 0.75, 0.1), _expected(1, 0)
-    )
-    np.testing.assert_array_equal(
-        texture_lookup(texels, info, 0, 0.25, 0.5), _expected(0, 1)
-    )
+    tables = build_texture_table([tex])
+    np.testing.assert_array_equal(texture_lookup(*tables, 0, 1e-6, 1e-6), _expected(0, 0))
+    np.testing.assert_array_equal(texture_lookup(*tables, 0, 0.75, 0.1), _expected(1, 0))
+    np.testing.assert_array_equal(texture_lookup(*tables, 0, 0.25, 0.5), _expected(0, 1))
     # Bottom image row (row H - 1) holds j = 0: color0 in column 0; top row j = 2 too.
     np.testing.assert_array_equal(tex.texels[2, 0], np.float32(C0))
     np.testing.assert_array_equal(tex.texels[0, 0], np.float32(C0))
@@ -54,12 +48,10 @@ def test_origin_cell_is_color0_and_top_left_row_order():
 def test_edges_are_sharp_under_random_lookups():
     rng = np.random.default_rng(11)
     nu, nv = 6, 9
-    texels, info = build_texture_table([checkerboard_texture(C0, C1, nu, nv)])
+    tables = build_texture_table([checkerboard_texture(C0, C1, nu, nv)])
     for u, v in rng.uniform(-3.0, 3.0, (500, 2)):
         i, j = int(np.floor(u * nu)) % nu, int(np.floor(v * nv)) % nv
-        np.testing.assert_array_equal(
-            texture_lookup(texels, info, 0, u, v), _expected(i, j)
-        )
+        np.testing.assert_array_equal(texture_lookup(*tables, 0, u, v), _expected(i, j))
 
 
 def test_integral_floats_and_numpy_ints_accepted():

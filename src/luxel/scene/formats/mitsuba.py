@@ -1142,9 +1142,10 @@ class _Loader:
             uv_scale, uv_offset = self._bitmap_uv(node, p.transform("to_uv"))
             p.ignore("format")
             try:
-                tex = ImageTexture(
-                    read_image(path, srgb=not raw),
-                    filter_type,
+                tex = ImageTexture.from_file(
+                    path,
+                    srgb=not raw,
+                    filter=filter_type,
                     uv_scale=uv_scale,
                     uv_offset=uv_offset,
                 )

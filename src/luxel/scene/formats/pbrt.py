@@ -1227,6 +1227,19 @@ class _Loader:
                 "constant reflectance 0.5"
             )
             return _Texture(rgb=(0.5, 0.5, 0.5))
+        filter_name: Literal["nearest", "bilinear"] = (
+            "nearest" if filt == "point" else "bilinear"
+        )
+        if encoding in ("sRGB", "linear") and scale == 1.0 and not invert:
+            # The file's own codes, kept at their precision (luxel.textures.image).
+            img = ImageTexture.from_file(
+                path,
+                srgb=encoding == "sRGB",
+                filter=filter_name,
+                uv_scale=uv_scale,
+                uv_offset=uv_offset,
+            )
+            return _Texture(image=img)
         if encoding == "sRGB":
             texels = read_image(path, srgb=True)
         elif encoding == "linear":
@@ -1247,9 +1260,6 @@ class _Loader:
             )
         if invert:
             texels = 1.0 - texels
-        filter_name: Literal["nearest", "bilinear"] = (
-            "nearest" if filt == "point" else "bilinear"
-        )
         img = ImageTexture(
             np.asarray(texels * scale, dtype=np.float32),
             filter=filter_name,
@@ -1295,7 +1305,9 @@ class _Loader:
             assert img is not None and c is not None
             return _Texture(
                 image=replace(
-                    img, texels=np.asarray(img.texels * np.asarray(c), dtype=np.float32)
+                    img,
+                    texels=np.asarray(img.linear() * np.asarray(c), dtype=np.float32),
+                    encoding="float32",
                 )
             )
         assert base.rgb is not None and factor.rgb is not None

@@ -500,11 +500,14 @@ def test_textures(tmp_path: Path) -> None:
             + 'Material "diffuse" "texture reflectance" "lin"\n'
             + QUAD,
         )
-    assert np.allclose(m[0].base_texture.texels[..., 0], 1.0)
-    assert np.allclose(m[1].base_texture.texels[..., 0], 0.5)
+    assert np.allclose(m[0].base_texture.linear()[..., 0], 1.0)
+    assert np.allclose(m[1].base_texture.linear()[..., 0], 0.5)
     assert m[2].base_texture is None and m[2].material.reflectance == (0.1, 0.2, 0.3)
     assert m[3].base_texture is None and m[3].material.reflectance == (0.5, 0.5, 0.5)
-    assert np.allclose(m[4].base_texture.texels[..., 0], 1.0)
+    assert np.allclose(m[4].base_texture.linear()[..., 0], 1.0)
+    # The file's 8-bit codes are kept; a scaled texture is float.
+    encodings = [m[k].base_texture.encoding for k in (0, 1, 4)]
+    assert encodings == ["srgb8", "float32", "linear8"]
 
 
 def test_imagemap_uv_mapping(tmp_path: Path) -> None:
@@ -532,9 +535,9 @@ def test_checkerboard(tmp_path: Path) -> None:
     from luxel.textures import texture_lookup
     from luxel.textures.image import build_texture_table
 
-    texels, info = build_texture_table([entry.base_texture])
-    assert texture_lookup(texels, info, 0, 0.1, 0.1)[0] == 1.0  # cell (0, 0): tex1
-    assert texture_lookup(texels, info, 0, 0.35, 0.1)[0] == 0.0
+    tables = build_texture_table([entry.base_texture])
+    assert texture_lookup(*tables, 0, 0.1, 0.1)[0] == 1.0  # cell (0, 0): tex1
+    assert texture_lookup(*tables, 0, 0.35, 0.1)[0] == 0.0
 
 
 def test_unknown_texture_reference(tmp_path: Path) -> None:
