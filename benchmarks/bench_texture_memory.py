@@ -15,9 +15,9 @@ textured scene. Each render runs under a small measuring process that prints
 alone (the measurer's only child). It prints both peaks, the textured peak above the
 baseline, and that as a multiple of the decoded size.
 
-``--large`` adds the issue's other file: a 13000 x 13000 PNG of about 1 MB (horizontal
-bands of 7 colours, which PNG's Up filter and deflate reduce ~900-fold; 169 M pixels,
-507 MB decoded), which luxel's float decode ran out of memory on.
+``--large`` adds the issue's other kind of file: a 13000 x 13000 PNG of half a megabyte
+(horizontal bands of 7 colours, which deflate reduces ~1000-fold; 169 M pixels, 507 MB
+decoded), the kind luxel's float decode ran out of memory on.
 
 The script uses only ``python -m luxel render`` and the scene format, so it measures
 older code too: run it with ``PYTHONPATH`` at another checkout's ``src``.
