@@ -16,10 +16,12 @@ from luxel.errors import LuxelError
 __all__ = [
     "MAX_SIDE",
     "MAX_PIXELS",
+    "MAX_IMAGE_PIXELS",
     "MAX_SPP",
     "SEED_RANGE",
     "MAX_SCENE_TRIANGLES",
     "MAX_NESTING",
+    "check_image_size",
     "integer",
 ]
 
@@ -28,6 +30,11 @@ MAX_SIDE = 65536
 #: Most pixels in one film: 2^28 (16384 x 16384); the film's running sums take
 #: 32 bytes a pixel, 8 GiB at this size.
 MAX_PIXELS = 1 << 28
+#: Most pixels in one image file luxel reads (textures, bump and environment maps), 2^28
+#: (16384 x 16384), checked on the file's header before any pixel is decoded. At the
+#: limit an 8-bit RGB texture keeps 768 MiB (3 bytes a pixel, as stored) and a float
+#: one (EXR, HDR, 16-bit PNG) 3 GiB (linear float32 RGB, 12 bytes a pixel).
+MAX_IMAGE_PIXELS = 1 << 28
 #: Most samples per pixel: sample indices are 32-bit inside the samplers' hashes.
 MAX_SPP = (1 << 31) - 1
 #: Seeds are 64-bit signed integers in the kernels.
@@ -40,6 +47,23 @@ MAX_SCENE_TRIANGLES = 1 << 28
 #: elements. Real scenes nest a handful deep; the readers recurse per level, so the
 #: bound keeps them far from Python's recursion limit.
 MAX_NESTING = 64
+
+
+def check_image_size(
+    width: int, height: int, *, file: object = None, element: str | None = None
+) -> None:
+    """A one-line LuxelError unless an image of ``width`` x ``height`` may be decoded:
+    both sides at least 1 and at most :data:`MAX_IMAGE_PIXELS` pixels in all."""
+    if width < 1 or height < 1:
+        raise LuxelError(f"image size {width} x {height} is empty", file=file,
+                         element=element)  # fmt: skip
+    if width * height > MAX_IMAGE_PIXELS:
+        raise LuxelError(
+            f"image of {width} x {height} pixels is over the limit of "
+            f"{MAX_IMAGE_PIXELS} pixels (2^28, luxel.util.limits.MAX_IMAGE_PIXELS)",
+            file=file,
+            element=element,
+        )
 
 
 def integer(
