@@ -33,7 +33,7 @@ from pathlib import Path
 
 from luxel.errors import LuxelError
 
-__all__ = ["Reads", "admit", "reading"]
+__all__ = ["Reads", "admit", "reading", "resolved"]
 
 
 @dataclass
@@ -51,6 +51,26 @@ def real(path: str | os.PathLike[str]) -> Path:
     """``path`` made absolute with every symbolic link followed (a link loop is left
     as it is: opening it then fails with the reader's own error)."""
     return Path(os.path.realpath(os.path.abspath(os.fspath(path))))
+
+
+def resolved(
+    path: str | os.PathLike[str],
+    *,
+    element: str | None = None,
+    file: str | os.PathLike[str] | None = None,
+) -> Path:
+    """``Path(path).resolve()``, or a one-line LuxelError for a name no file can have (a
+    NUL byte) or a loop of symbolic links, naming who asked for it."""
+    try:
+        return Path(path).resolve()
+    except (ValueError, RuntimeError, OSError) as err:
+        problem = (
+            "a loop of symbolic links"
+            if not isinstance(err, ValueError)
+            else ("a file name with a NUL byte")
+        )
+        raise LuxelError(f"{problem}: {os.fspath(path)!r}", file=file,
+                         element=element) from None  # fmt: skip
 
 
 @contextmanager

@@ -20,7 +20,7 @@ def vec3(value: object, element: str, *, nonneg: bool) -> tuple[float, float, fl
         a = np.asarray(value, dtype=np.float64)
         if nonneg and a.shape == ():
             a = np.full(3, a)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         a = np.full(1, np.nan)
     if a.shape != (3,) or not np.all(np.isfinite(a)) or nonneg and np.any(a < 0.0):
         kind = "non-negative " if nonneg else ""
@@ -32,7 +32,7 @@ def nonnegative(value: object, element: str) -> float:
     """A finite number >= 0."""
     try:
         s = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         s = math.nan
     if not math.isfinite(s) or s < 0.0:
         raise LuxelError("must be a finite non-negative number", element=element)

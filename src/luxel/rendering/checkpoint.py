@@ -21,7 +21,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -193,19 +192,26 @@ def load_checkpoint(path: str | Path) -> Checkpoint:
         raise LuxelError("no such checkpoint", file=p)
     try:
         # Our own file object, closed even when numpy fails half-way into the zip.
-        with open(p, "rb") as f, np.load(f, allow_pickle=False) as z:
-            if not hasattr(z, "zip"):
+        with open(p, "rb") as f:
+            z = np.load(f, allow_pickle=False)
+            if not isinstance(z, np.lib.npyio.NpzFile):
                 raise ValueError("not an .npz archive")
-            _check_layout(_headers(z, p), p)
-            meta = json.loads(str(z["meta"][()]))
-            _check_meta(meta, p)
-            sums = np.array(z["sums"], np.float64)
-            weights = np.array(z["weights"], np.float64)
-            bad = np.array(z["bad"], np.int64)
-            done = int(z["done"][()])
-    except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError,
-            RecursionError) as err:  # fmt: skip
-        raise LuxelError(f"corrupt or truncated checkpoint ({err})", file=p) from None
+            with z:
+                _check_layout(_headers(z, p), p)
+                meta = json.loads(str(z["meta"][()]))
+                _check_meta(meta, p)
+                sums = np.array(z["sums"], np.float64)
+                weights = np.array(z["weights"], np.float64)
+                bad = np.array(z["bad"], np.int64)
+                done = int(z["done"][()])
+    except LuxelError:
+        raise
+    except Exception as err:  # noqa: BLE001 - any failure of the zip, zlib, npy or JSON
+        # readers on a damaged file (zlib.error, NotImplementedError for an unknown zip
+        # version, tokenize errors in an npy header...) is the file's fault, one line.
+        raise LuxelError(
+            f"corrupt or truncated checkpoint ({type(err).__name__}: {err})", file=p
+        ) from None
     if done < 0 or done > MAX_SPP:
         raise LuxelError(f"corrupt checkpoint (sample count {done})", file=p)
     if not (np.isfinite(sums).all() and np.isfinite(weights).all()) or (bad < 0).any():

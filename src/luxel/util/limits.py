@@ -21,6 +21,7 @@ __all__ = [
     "SEED_RANGE",
     "MAX_SCENE_TRIANGLES",
     "MAX_NESTING",
+    "MAX_INCLUDES",
     "check_image_size",
     "integer",
 ]
@@ -47,6 +48,9 @@ MAX_SCENE_TRIANGLES = 1 << 28
 #: elements. Real scenes nest a handful deep; the readers recurse per level, so the
 #: bound keeps them far from Python's recursion limit.
 MAX_NESTING = 64
+#: Most files a pbrt or Mitsuba scene may include in all, repeats counted: eight files
+#: of seven Includes each would otherwise read 7^8 = 5.8 million files.
+MAX_INCLUDES = 1 << 16
 
 
 def check_image_size(

@@ -15,7 +15,7 @@ def test_info_confine_refuses_a_scene_outside(tmp_path, capsys):
     (tmp_path / "jail").mkdir()
     scene = tmp_path / "s.toml"
     scene.write_text(
-        '[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\n'
+        "[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\n"
         '[materials.m]\ntype = "diffuse"\n[[shapes]]\ntype = "sphere"\nmaterial = "m"\n'
     )
     assert main(["info", str(scene)]) == 0

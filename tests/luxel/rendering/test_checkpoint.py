@@ -244,3 +244,26 @@ def test_a_checkpoint_film_over_the_memory_budget_is_refused(tmp_path):
     assert load_checkpoint(path).done == 8
     with limited(100), pytest.raises(LuxelError, match="the checkpoint's 2x2 film needs"):
         load_checkpoint(path)
+
+
+def test_damaged_archives_are_one_line(tmp_path):
+    import zipfile
+
+    # A bare .npy (np.load returns an array, not an archive).
+    path = tmp_path / "c.npz"
+    with open(path, "wb") as f:
+        np.save(f, np.zeros(3))
+    with pytest.raises(LuxelError, match="not an .npz archive"):
+        load_checkpoint(path)
+    # A deflated member whose bytes were damaged after the CRC was computed: zlib's
+    # own error, not a traceback.
+    good = _npz(tmp_path / "g.npz", {**GOOD, "meta": _meta()})
+    with zipfile.ZipFile(good) as z, zipfile.ZipFile(path, "w") as out:
+        for info in z.infolist():
+            out.writestr(info.filename, z.read(info), zipfile.ZIP_DEFLATED)
+    data = bytearray(path.read_bytes())
+    start = data.index(b"sums.npy") + 8 + 10
+    data[start : start + 20] = b"\xff" * 20
+    path.write_bytes(bytes(data))
+    with pytest.raises(LuxelError, match="c.npz: corrupt or truncated checkpoint"):
+        load_checkpoint(path)

@@ -161,3 +161,68 @@ def test_confine_needs_a_folder_and_spares_the_default_scene(tmp_path):
     with pytest.raises(LuxelError, match="no such folder to confine reads to"):
         luxel.load(_scenes(tmp_path, "tri.obj")["toml"], confine=tmp_path / "nowhere")
     assert luxel.load(None, confine=tmp_path).shapes  # luxel's own, not confined
+
+
+# ---- Found by the fuzzing suite (docs/robustness.md): one line each -------------------
+
+BIG = "1" + "0" * 400
+TRIANGLE = ('Shape "trianglemesh" "point3 P" [0 0 0 1 0 0 0 1 0] "integer indices" '
+            '[0 1 2] "normal N" [0 0 1 0 0 1 0 0 1]\n')  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("name", "text", "message"),
+    [
+        ("s.toml", f"[camera]\neye = [{BIG}, 0, 0]\n", "camera.eye[0]: integer of 401 "
+         "digits is outside TOML's 64-bit range"),
+        ("s.toml", CAMERA + '[[lights]]\ntype = "envmap"\nfile = "a\\u0000b.png"\n',
+         "lights[0].file: a file name with a NUL byte"),
+        ("s.pbrt", f"Translate {BIG} 0 0\n", f"line 1: number {BIG[:20]}... (401 "
+         "characters) is beyond pbrt-v4's 32-bit floats"),
+        ("s.pbrt", "LookAt 0 0 0 0 0 1e39 0 1 0\n", "number 1e39 is beyond"),
+        ("s.pbrt", PBRT + 'Shape "sphere" "integer foo" [ 3000000000 ]\n',
+         "integers beyond 32 bits"),
+        ("s.pbrt", PBRT + "Scale 0 0 0\n" + TRIANGLE,
+         'line 4: Shape "trianglemesh": a singular transform'),
+        ("s.pbrt", PBRT + "Scale 1e38 1e38 1e38\n" * 12 + 'Shape "sphere"\n',
+         "numbers out of floating-point range (overflow"),
+        ("s.xml", '<?xml version="1.0" encoding="nope"?><scene version="3.0.0"/>',
+         "malformed XML: unknown encoding: nope"),
+    ],
+)  # fmt: skip
+def test_numbers_names_and_encodings_the_fuzzer_found(tmp_path, name, text, message):
+    path = tmp_path / name
+    path.write_text(text)
+    with pytest.raises(LuxelError) as e:
+        luxel.load(path)
+    assert message in str(e.value) and "\n" not in str(e.value), e.value
+
+
+@pytest.mark.parametrize("fmt", ["toml", "xml"])
+def test_a_loop_of_symbolic_links_is_named(tmp_path, fmt):
+    (tmp_path / "scenes").mkdir()
+    (tmp_path / "scenes" / "tri.obj").symlink_to("tri.obj")  # itself
+    path = _scenes(tmp_path, "tri.obj")[fmt]
+    with pytest.raises(LuxelError, match="a loop of symbolic links: .*tri.obj"):
+        luxel.load(path)
+
+
+@pytest.mark.parametrize("fmt", ["pbrt", "xml"])
+def test_include_fan_out_is_bounded(tmp_path, fmt):
+    # Eight files of seven includes each: 7^8 = 5.8 million reads, once a time bomb.
+    if fmt == "pbrt":
+        leaf, include = 'Shape "sphere"\n', 'Include "f{}.pbrt"\n'
+    else:
+        leaf = '<scene version="3.0.0"><shape type="sphere"/></scene>'
+        include = '<include filename="f{}.xml"/>'
+    (tmp_path / f"f8.{fmt}").write_text(leaf)
+    for k in range(8):
+        body = include.format(k + 1) * 7
+        if fmt == "xml":
+            body = f'<scene version="3.0.0">{body}</scene>'
+        (tmp_path / f"f{k}.{fmt}").write_text(body)
+    main = tmp_path / f"s.{fmt}"
+    xml = '<scene version="3.0.0"><include filename="f0.xml"/></scene>'
+    main.write_text(PBRT + 'Include "f0.pbrt"\n' if fmt == "pbrt" else xml)
+    with pytest.raises(LuxelError, match="more than 65536 includes in all"):
+        luxel.load(main)

@@ -95,7 +95,7 @@ import numpy as np
 from luxel.cameras import PerspectiveCamera
 from luxel.errors import LuxelError, warn
 from luxel.film.filters import BoxFilter, GaussianFilter, TentFilter
-from luxel.io.access import admit
+from luxel.io.access import admit, resolved
 from luxel.io.images import read_image
 from luxel.io.meshes import load_mesh
 from luxel.lights import ConstantEnvironment, ImageEnvironment, PointLight
@@ -111,7 +111,7 @@ from luxel.scene.model import MaterialEntry, RenderSettings, Scene, Shape
 from luxel.shapes.mesh import TriangleMesh, cube, disk, rectangle
 from luxel.textures import ImageTexture
 from luxel.util import transform as tf
-from luxel.util.limits import MAX_NESTING
+from luxel.util.limits import MAX_INCLUDES, MAX_NESTING
 
 __all__ = ["load_mitsuba"]
 
@@ -207,6 +207,8 @@ class _Reader:
         parser.EndElementHandler = end
         try:
             parser.Parse(data, True)
+        except (LookupError, ValueError) as err:  # an unknown or unusable encoding
+            raise LuxelError(f"malformed XML: {err}", file=file) from None
         except xml.parsers.expat.ExpatError as err:
             raise LuxelError(
                 f"malformed XML: {xml.parsers.expat.errors.messages[err.code]}",
@@ -610,6 +612,7 @@ class _Loader:
         self.source = str(path)
         self.base_dir = path.parent
         self.search: list[Path] = []  # <path> folders, in the order declared
+        self.includes = 0  # read so far, repeats counted
         self.reader = _Reader()
         self.defines = dict(defines or {})
         self.ids: dict[str, _Node] = {}
@@ -667,6 +670,9 @@ class _Loader:
                 raise _error(at, f"include cycle: {' -> '.join([*chain, path.name])}")
             if len(stack) > 32:
                 raise _error(at, "includes nested more than 32 deep")
+            self.includes += 1
+            if self.includes > MAX_INCLUDES:  # a few lines can include 7^8 files
+                raise _error(at, f"more than {MAX_INCLUDES} includes in all")
             inner = self.reader.parse(path, file=str(path), at=at)
             self._check_root(inner)
             self._expand_includes(inner, path, [*stack, path])
@@ -684,7 +690,7 @@ class _Loader:
         value = elem.attrib.get("value")
         if value is None:
             raise _error(at, "<path> needs a value (a folder)")
-        folder = (file.parent / value).resolve()
+        folder = resolved(file.parent / value, file=at.file, element=f"line {at.line}")
         if not folder.is_dir():
             raise _error(at, f"<path> folder not found: {folder}")
         self.search.append(folder)
@@ -731,7 +737,7 @@ class _Loader:
         # Mitsuba's file resolver: the <path> folders, most recent first, then the
         # scene's folder; luxel also tries the including file's folder.
         for base in (*reversed(self.search), self.base_dir, *also, Path(at.file).parent):
-            path = (base / name).resolve()
+            path = resolved(base / name, file=at.file, element=f"line {at.line}")
             if path.exists():
                 return admit(path, file=at.file, element=f"line {at.line}")
         raise _error(at, f"file not found: {(self.base_dir / name).resolve()}")

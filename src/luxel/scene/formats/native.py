@@ -24,7 +24,7 @@ from luxel.cameras import PerspectiveCamera
 from luxel.errors import LuxelError
 from luxel.film.filters import make_filter
 from luxel.integrators import INTEGRATORS
-from luxel.io.access import admit
+from luxel.io.access import admit, resolved
 from luxel.io.images import read_image
 from luxel.io.meshes import load_mesh
 from luxel.lights import LIGHTS, ImageEnvironment
@@ -63,7 +63,28 @@ def load_toml(path: str | Path) -> Scene:
         raise LuxelError(
             "arrays or tables nested more deeply than luxel reads", file=path
         ) from None
+    _check_integers(data, path)
     return scene_from_dict(data, base_dir=path.parent, source=str(path))
+
+
+def _check_integers(data: dict[str, Any], path: Path) -> None:
+    """TOML integers are 64-bit (TOML 1.0, "Integer"); ``tomllib`` reads any size, and
+    a 400-digit one would overflow later where it becomes a float. Refused here, with
+    its key."""
+    stack: list[tuple[str, Any]] = [("", data)]
+    while stack:
+        key, value = stack.pop()
+        if isinstance(value, dict):
+            stack.extend((f"{key}.{k}" if key else str(k), v) for k, v in value.items())
+        elif isinstance(value, list):
+            stack.extend((f"{key}[{i}]", v) for i, v in enumerate(value))
+        elif isinstance(value, int) and not -(1 << 63) <= value < (1 << 63):
+            digits = len(str(abs(value)))
+            raise LuxelError(
+                f"integer of {digits} digits is outside TOML's 64-bit range",
+                file=path,
+                element=key,
+            )
 
 
 class _Table:
@@ -156,8 +177,9 @@ def _vector(value: Any, n: int, table: _Table, key: str) -> tuple[float, ...]:
 
 
 def _resolve(base_dir: Path, name: str, table: _Table, key: str) -> Path:
-    path = (base_dir / name).resolve()
-    admit(path, file=table.source, element=f"{table.element}.{key}")
+    where = {"file": table.source, "element": f"{table.element}.{key}"}
+    path = resolved(base_dir / name, **where)
+    admit(path, **where)
     if not path.exists():
         raise table.error(f"file not found: {path}", key)
     return path

@@ -51,7 +51,7 @@ import numpy as np
 from luxel.cameras import PerspectiveCamera
 from luxel.errors import LuxelError, warn
 from luxel.film.filters import make_filter
-from luxel.io.access import admit
+from luxel.io.access import admit, resolved
 from luxel.io.images import read_image
 from luxel.io.meshes import load_mesh
 from luxel.lights import ConstantEnvironment, ImageEnvironment, PointLight
@@ -62,7 +62,7 @@ from luxel.scene.model import MaterialEntry, RenderSettings, Scene, Shape
 from luxel.shapes.mesh import TriangleMesh, disk
 from luxel.textures import ImageTexture
 from luxel.util import transform as tf
-from luxel.util.limits import MAX_SCENE_TRIANGLES
+from luxel.util.limits import MAX_INCLUDES, MAX_SCENE_TRIANGLES
 from luxel.util.memory import BYTES_PER_TRIANGLE
 from luxel.util.memory import check as check_memory
 
@@ -493,6 +493,12 @@ class _Stream:
             vals: list[Any] = [
                 int(t.value) if ptype == "integer" else float(t.value) for t in raw
             ]
+            if ptype == "integer" and any(not -(1 << 31) <= v < (1 << 31) for v in vals):
+                raise self.error(
+                    f'parameter "{decl.value}": integers beyond 32 bits (pbrt-v4 reads '
+                    "int32)",
+                    decl.line,
+                )
             n = _NUMERIC[ptype]
             if ptype not in ("float", "integer", "blackbody") and len(vals) % n:
                 raise self.error(
@@ -616,6 +622,7 @@ class _Loader:
         self.counter = 0
         self.triangles = 0  # in the scene so far, instanced copies included
         self.including = [self.main.resolve()]  # the files being read, outermost first
+        self.includes = 0  # read so far, repeats counted
 
     # ---- Driver --------------------------------------------------------------------
 
@@ -683,18 +690,30 @@ class _Loader:
 
     def _resolve(self, d: Directive, name: str) -> Path:
         """A file named in ``d``: relative to its file, else to the main file."""
-        p = Path(name)
-        if not p.is_absolute():
-            here = Path(d.file).parent / p
-            main = self.main.parent / p
+        where = {"file": d.file, "element": self._where(d)}
+        p = resolved(name, **where) if Path(name).is_absolute() else None
+        if p is None:
+            here = resolved(Path(d.file).parent / name, **where)
+            main = resolved(self.main.parent / name, **where)
             p = here if here.exists() or not main.exists() else main
-        return admit(p, file=d.file, element=self._where(d))
+        return admit(p, **where)
 
     def _directive(self, d: Directive) -> None:
         handler = getattr(self, f"_d_{d.name}", None)
         if handler is None:
             raise self._error(d, f"directive {d.name} is not supported")
-        handler(d)
+        # Numbers within range can still multiply out of it (transform chains, huge
+        # meshes) or make a matrix singular: one line naming the directive, not a
+        # warning and a NaN scene or a traceback.
+        try:
+            with np.errstate(over="raise", divide="raise", invalid="raise"):
+                handler(d)
+        except FloatingPointError as err:
+            raise self._error(d, f"numbers out of floating-point range ({err})") from None
+        except np.linalg.LinAlgError:
+            raise self._error(
+                d, "a singular transform (a zero scale?) where an inverse is needed"
+            ) from None
 
     # ---- Transforms ----------------------------------------------------------------
 
@@ -801,7 +820,10 @@ class _Loader:
 
     def _d_Include(self, d: Directive) -> None:
         path = Path(d.file).parent / d.args[0]
-        real = path.resolve()
+        real = resolved(path, file=d.file, element=self._where(d))
+        self.includes += 1
+        if self.includes > MAX_INCLUDES:  # a few lines can include 7^8 files
+            raise self._error(d, f"more than {MAX_INCLUDES} includes in all")
         if real in self.including:
             chain = [p.name for p in self.including[self.including.index(real) :]]
             raise self._error(d, f"include cycle: {' -> '.join([*chain, real.name])}")

@@ -44,6 +44,15 @@ class Token:
         return self.kind == "number" and re.fullmatch(r"[+-]?\d+", self.text) is not None
 
 
+#: pbrt-v4 reads numbers as 32-bit floats: anything larger is infinite there, and here
+#: would overflow the transforms' arithmetic.
+_FLOAT32_MAX = 3.4028234663852886e38
+
+
+def _short(text: str) -> str:
+    return text if len(text) <= 24 else f"{text[:20]}... ({len(text)} characters)"
+
+
 def tokenize(text: str, file: str | PathLike[str] | None = None) -> list[Token]:
     """Split pbrt scene text into tokens.
 
@@ -99,7 +108,14 @@ def tokenize(text: str, file: str | PathLike[str] | None = None) -> list[Token]:
         else:
             m = _NUMBER.match(text, i)
             if m is not None and (m.end() == n or text[m.end()] in _DELIMITERS):
-                tokens.append(Token("number", float(m.group()), line, m.group()))
+                value = float(m.group())
+                if not abs(value) <= _FLOAT32_MAX:
+                    raise LuxelError(
+                        f"number {_short(m.group())} is beyond pbrt-v4's 32-bit floats",
+                        file=file,
+                        element=f"line {line}",
+                    )
+                tokens.append(Token("number", value, line, m.group()))
                 i = m.end()
                 continue
             m = _WORD.match(text, i)
