@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
+
+import numpy as np
 
 from luxel.errors import LuxelError
 from luxel.io.access import admit, reading
@@ -78,9 +81,21 @@ def _load(path: Path, defines: dict[str, str] | None) -> Scene:
     if defines:
         if loader is not _load_mitsuba:
             raise LuxelError("-D parameters apply only to Mitsuba .xml scenes", file=path)
-        return _load_mitsuba(path, defines)
+        loader = functools.partial(_load_mitsuba, defines=defines)
     try:
-        return loader(path)
+        # Numbers in range can still multiply out of it (Mitsuba transforms, huge
+        # meshes): an error naming the file, not a RuntimeWarning and a NaN scene. (The
+        # pbrt reader does the same per directive, naming its line.)
+        with np.errstate(over="raise", divide="raise", invalid="raise"):
+            return loader(path)
+    except FloatingPointError as err:
+        raise LuxelError(
+            f"numbers out of floating-point range ({err})", file=path
+        ) from None
+    except np.linalg.LinAlgError:
+        raise LuxelError(
+            "a singular transform (a zero scale?) where an inverse is needed", file=path
+        ) from None
     except RecursionError:
         # The readers recurse over nested elements (TOML arrays and tables, Mitsuba
         # elements); a file nested thousands deep gets one line, not a traceback.

@@ -188,6 +188,10 @@ TRIANGLE = ('Shape "trianglemesh" "point3 P" [0 0 0 1 0 0 0 1 0] "integer indice
          "numbers out of floating-point range (overflow"),
         ("s.xml", '<?xml version="1.0" encoding="nope"?><scene version="3.0.0"/>',
          "malformed XML: unknown encoding: nope"),
+        ("s.xml", '<scene version="3.0.0"><shape type="sphere"><transform '
+         'name="to_world">' + '<scale value="1e300"/>' * 12
+         + "</transform></shape></scene>",
+         "s.xml: numbers out of floating-point range (overflow"),
     ],
 )  # fmt: skip
 def test_numbers_names_and_encodings_the_fuzzer_found(tmp_path, name, text, message):
