@@ -13,7 +13,16 @@ import operator
 
 from luxel.errors import LuxelError
 
-__all__ = ["MAX_SIDE", "MAX_PIXELS", "MAX_SPP", "SEED_RANGE", "integer"]
+__all__ = [
+    "MAX_SIDE",
+    "MAX_PIXELS",
+    "MAX_SPP",
+    "SEED_RANGE",
+    "MAX_MESH_VERTICES",
+    "MAX_MESH_TRIANGLES",
+    "MAX_MESH_TEXELS",
+    "integer",
+]
 
 #: Longest side of a film in pixels.
 MAX_SIDE = 65536
@@ -24,6 +33,18 @@ MAX_PIXELS = 1 << 28
 MAX_SPP = (1 << 31) - 1
 #: Seeds are 64-bit signed integers in the kernels.
 SEED_RANGE = (-(1 << 63), (1 << 63) - 1)
+#: Most vertices one mesh file may give (all its parts and instances together): 2^28,
+#: 6 GiB of float64 positions; counts a file declares (a PLY element, a glTF accessor)
+#: are checked against this and against the bytes present before anything is read.
+MAX_MESH_VERTICES = 1 << 28
+#: Most triangles one mesh file may give (all its parts and instances together): 2^28.
+#: The BVH numbers its primitives and nodes (up to twice the primitives) with 32-bit
+#: integers, so this stays a factor of 4 below their overflow.
+MAX_MESH_TRIANGLES = 1 << 28
+#: Most texels the textures of one mesh file may hold once its materials' colour
+#: factors are applied (glTF multiplies a texture by each material's factor, so every
+#: factor makes a copy): 2^28, 3 GiB of float32 RGB.
+MAX_MESH_TEXELS = 1 << 28
 
 
 def integer(

@@ -1,0 +1,14 @@
+"""Fuzzing ``load_checkpoint``: it returns a checkpoint or raises one LuxelError, within
+the sandbox's memory and time limits, on hostile ``.npz`` files (input classes:
+``luxel_fuzz.checkpoints``)."""
+
+from hypothesis import given
+
+from luxel_fuzz import check, fuzz_settings
+from luxel_fuzz.checkpoints import checkpoint_cases
+
+
+@fuzz_settings(300)
+@given(case=checkpoint_cases())
+def test_checkpoint(case):
+    check(case)

@@ -1,0 +1,61 @@
+"""The fuzz suite's strategies and sandbox (importable through pytest's ``pythonpath``).
+
+Every fuzz test draws a :class:`~luxel_fuzz.sandbox.Case` (a folder of generated,
+structured hostile files) and calls :func:`check`, which runs the reader on it in a
+child process capped at :data:`~luxel_fuzz.sandbox.MEMORY_LIMIT` bytes of address space
+and :data:`~luxel_fuzz.sandbox.TIME_LIMIT` seconds, and fails unless the reader either
+returned or raised a one-line :class:`luxel.errors.LuxelError`.
+
+Modules: :mod:`~luxel_fuzz.sandbox` (the child process), :mod:`~luxel_fuzz.common`
+(numbers, mutations, file references), :mod:`~luxel_fuzz.meshes`,
+:mod:`~luxel_fuzz.images`, :mod:`~luxel_fuzz.checkpoints`, :mod:`~luxel_fuzz.scenes`.
+
+Profiles: the default (``LUXEL_FUZZ_PROFILE`` unset or ``ci``) runs each test's own
+small ``max_examples``, so the suite costs about a minute; ``LUXEL_FUZZ_PROFILE=long``
+runs ``LUXEL_FUZZ_EXAMPLES`` (default 2000) examples per test. ``benchmarks/fuzz.py``
+runs the same strategies for a given time and tabulates the outcomes.
+"""
+
+from __future__ import annotations
+
+import os
+
+from hypothesis import HealthCheck, settings
+
+from luxel_fuzz.known import known
+from luxel_fuzz.sandbox import Case, Outcome, sandbox
+
+__all__ = ["PROFILE", "check", "fuzz_settings"]
+
+PROFILE = os.environ.get("LUXEL_FUZZ_PROFILE", "ci")
+_HEALTH = [HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.large_base_example,
+           HealthCheck.filter_too_much]  # fmt: skip
+settings.register_profile(
+    "luxel-fuzz-ci", deadline=None, suppress_health_check=_HEALTH, print_blob=True
+)
+settings.register_profile(
+    "luxel-fuzz-long",
+    deadline=None,
+    suppress_health_check=_HEALTH,
+    print_blob=True,
+    max_examples=int(os.environ.get("LUXEL_FUZZ_EXAMPLES", "2000")),
+)
+
+
+def fuzz_settings(max_examples: int) -> settings:
+    """Settings for one fuzz test: ``max_examples`` in CI, the long profile's count
+    when ``LUXEL_FUZZ_PROFILE=long``."""
+    if PROFILE == "long":
+        return settings(settings.get_profile("luxel-fuzz-long"))
+    return settings(settings.get_profile("luxel-fuzz-ci"), max_examples=max_examples)
+
+
+def check(case: Case) -> Outcome:
+    """Run ``case`` in the sandbox; fail unless the reader loaded it, raised a one-line
+    LuxelError, or hit a fault listed in :data:`luxel_fuzz.known.KNOWN`."""
+    out = sandbox().run(case)
+    assert out.ok or known(case, out) is not None, (
+        f"{case.reader} reader on {case.entry} ({case.label}): {out.describe()}\n"
+        f"reproduce with:\n{case.snippet()}"
+    )
+    return out
