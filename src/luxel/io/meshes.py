@@ -194,6 +194,15 @@ def load_mesh(path: str | PathLike[str]) -> list[MeshData]:
         raise LuxelError(f"cannot parse mesh ({type(e).__name__}: {e})", file=p) from e
     if not meshes:
         raise LuxelError("file contains no triangles", file=p)
+    vertices = sum(m.positions.shape[0] for m in meshes)
+    triangles = sum(m.indices.shape[0] for m in meshes)
+    if triangles > MAX_MESH_TRIANGLES or vertices > MAX_MESH_VERTICES:
+        raise LuxelError(
+            f"{vertices} vertices and {triangles} triangles are more than luxel reads "
+            f"from one file ({MAX_MESH_VERTICES} vertices, {MAX_MESH_TRIANGLES} "
+            "triangles: luxel.util.limits)",
+            file=p,
+        )
     for m in meshes:
         _validate(m, p)
     return meshes
@@ -233,17 +242,6 @@ def _validate(m: MeshData, file: Path) -> None:
     where = f"mesh '{m.name}'"
     if m.indices.shape[0] == 0:
         raise LuxelError("mesh has no triangles", file=file, element=where)
-    if (
-        m.indices.shape[0] > MAX_MESH_TRIANGLES
-        or m.positions.shape[0] > MAX_MESH_VERTICES
-    ):
-        raise LuxelError(
-            f"{m.positions.shape[0]} vertices and {m.indices.shape[0]} triangles are "
-            f"more than luxel reads ({MAX_MESH_VERTICES} vertices, {MAX_MESH_TRIANGLES} "
-            "triangles: luxel.util.limits)",
-            file=file,
-            element=where,
-        )
     bad = ~np.isfinite(m.positions).all(axis=1)
     if bad.any():
         i = int(np.argmax(bad))
@@ -273,8 +271,15 @@ def _validate(m: MeshData, file: Path) -> None:
 
 
 def _normalized(n: NDArray[np.float64]) -> NDArray[np.float64]:
-    length = np.linalg.norm(n, axis=1, keepdims=True)
-    return np.divide(n, length, out=np.zeros_like(n), where=length > 0)
+    # Scaled by the largest component first, so that 1e300 does not overflow; an
+    # infinite component gives NaN, which _validate names.
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        scale = np.abs(n).max(axis=1, keepdims=True) if n.size else np.ones((0, 1))
+        m = np.divide(n, scale, out=np.zeros_like(n), where=scale > 0)
+        length = np.linalg.norm(m, axis=1, keepdims=True)
+        out = np.divide(m, length, out=np.zeros_like(n), where=length > 0)
+    out[~np.isfinite(scale[:, 0])] = np.nan
+    return out
 
 
 def _fan(counts: NDArray[np.int64], flat: NDArray[np.int64]) -> NDArray[np.int64]:

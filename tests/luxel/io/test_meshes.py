@@ -366,3 +366,386 @@ def test_missing_mtl_and_texture(tmp_path, caplog):
     (m,) = load_mesh(tmp_path / "b.obj")
     assert m.material.base_color == (0.1, 0.2, 0.3)
     np.testing.assert_allclose(m.material.base_color_texture, np.ones((1, 1, 3)))
+
+
+# ---- hostile files: every count checked before anything is allocated ---------------
+#
+# Each class below was a hang, a memory bomb or a stray exception before the readers
+# checked it (found by tests/luxel/io/test_meshes_fuzz.py and docs/robustness.md).
+
+_PLY_HEAD = (
+    "ply\nformat {fmt} 1.0\nelement vertex {nv}\nproperty float x\nproperty float y\n"
+    "property float z\nelement face {nf}\nproperty list uchar int vertex_indices\n"
+    "end_header\n"
+)
+
+
+def _ply(tmp_path, body: bytes, *, fmt="ascii", nv=3, nf=1, name="h.ply"):
+    path = tmp_path / name
+    path.write_bytes(_PLY_HEAD.format(fmt=fmt, nv=nv, nf=nf).encode() + body)
+    return path
+
+
+@pytest.mark.parametrize("fmt", ["ascii", "binary_little_endian"])
+def test_ply_absurd_count_names_file_element_and_limit(tmp_path, fmt):
+    body = b"0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n" if fmt == "ascii" else bytes(40)
+    path = _ply(tmp_path, body, fmt=fmt, nv=99999999999)
+    with pytest.raises(LuxelError) as e:
+        load_mesh(path)
+    msg = str(e.value)
+    assert msg.startswith(str(path)) and "\n" not in msg
+    assert "element 'vertex': declares 99999999999 rows" in msg
+    assert "268435456, luxel.util.limits.MAX_MESH_VERTICES" in msg
+    for count in ("-1", "1e3", "x", "1" * 400):
+        with pytest.raises(LuxelError, match="element 'vertex'"):
+            load_mesh(_ply(tmp_path, body, fmt=fmt, nv=count))
+
+
+def test_ply_counts_within_the_limit_are_checked_against_the_data(tmp_path):
+    # Binary: 1000 rows of 12 bytes cannot fit in 40 bytes.
+    path = _ply(tmp_path, bytes(40), fmt="binary_little_endian", nv=1000)
+    with pytest.raises(LuxelError, match=r"element 'vertex': declares 1000 rows of at "
+                       r"least 12 bytes, but only 40 bytes remain"):  # fmt: skip
+        load_mesh(path)
+    # ASCII: more rows than lines.
+    path = _ply(tmp_path, b"0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", nf=5000)
+    with pytest.raises(LuxelError, match="element 'face': declares 5000 rows but the "
+                       "file ends after 1"):  # fmt: skip
+        load_mesh(path)
+
+
+def test_ply_lying_list_lengths(tmp_path):
+    verts = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0)
+    # A list of 255 indices in a file that holds 3: not read past the end.
+    path = _ply(tmp_path, verts + struct.pack("<B3i", 255, 0, 1, 2),
+                fmt="binary_little_endian")  # fmt: skip
+    with pytest.raises(LuxelError, match="row 0: list 'vertex_indices' of 255 items "
+                       "runs past the end"):  # fmt: skip
+        load_mesh(path)
+    # A negative length (a signed count type) and a row that is longer than it says.
+    head = _PLY_HEAD.format(fmt="binary_little_endian", nv=3, nf=1)
+    (tmp_path / "neg.ply").write_bytes(
+        head.replace("list uchar", "list char").encode() + verts
+        + struct.pack("<b3i", -1, 0, 1, 2)
+    )  # fmt: skip
+    with pytest.raises(LuxelError, match="list 'vertex_indices' of -1 items"):
+        load_mesh(tmp_path / "neg.ply")
+    path = _ply(tmp_path, b"0 0 0\n1 0 0\n0 1 0\n3 0 1 2 9\n")
+    with pytest.raises(LuxelError, match=r"element 'face': row 0 \('3 0 1 2 9'\) does "
+                       "not match"):  # fmt: skip
+        load_mesh(path)
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (("property float z", "property float128 z"), "unknown property type 'float128'"),
+        (("list uchar int", "list float int"), "must have an integer type, not float"),
+        (("property float y", "property float x"), "two properties named 'x'"),
+        (("format ascii 1.0", "format ebcdic 1.0"), "unknown PLY format 'ebcdic'"),
+        (("element face 1", "element face"), "an element needs a name and a count"),
+    ],
+)
+def test_ply_header_errors_name_the_line(tmp_path, change, message):
+    text = _PLY_HEAD.format(fmt="ascii", nv=3, nf=1).replace(*change)
+    (tmp_path / "h.ply").write_text(text + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n")
+    with pytest.raises(LuxelError, match=message):
+        load_mesh(tmp_path / "h.ply")
+
+
+def test_ply_without_faces_is_a_mesh_without_triangles(tmp_path):
+    # An empty face element used to fail inside the fan triangulation (ValueError).
+    for fmt in ("ascii", "binary_little_endian"):
+        body = b"0 0 0\n1 0 0\n0 1 0\n" if fmt == "ascii" else bytes(36)
+        with pytest.raises(LuxelError, match="mesh has no triangles"):
+            load_mesh(_ply(tmp_path, body, fmt=fmt, nf=0))
+
+
+def _gltf_triangle() -> dict:
+    """One triangle: positions (36 bytes) and uint16 indices (6 bytes) in one buffer."""
+    blob = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32).tobytes()
+    blob += np.array([0, 1, 2], np.uint16).tobytes() + b"\0\0"
+    return {
+        "asset": {"version": "2.0"},
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"},
+            {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"},
+        ],
+        "bufferViews": [{"buffer": 0, "byteLength": 36},
+                        {"buffer": 0, "byteOffset": 36, "byteLength": 6}],
+        "buffers": [{"byteLength": len(blob), "uri": "data:application/octet-stream;"
+                     "base64," + base64.b64encode(blob).decode()}],
+    }  # fmt: skip
+
+
+def _load_doc(tmp_path, doc, name="t.gltf"):
+    (tmp_path / name).write_text(json.dumps(doc))
+    return load_mesh(tmp_path / name)
+
+
+def test_gltf_reference_triangle_loads(tmp_path):
+    (m,) = _load_doc(tmp_path, _gltf_triangle())
+    np.testing.assert_array_equal(m.indices, [[0, 1, 2]])
+
+
+def test_gltf_accessor_of_a_billion_elements_without_a_buffer(tmp_path):
+    doc = _gltf_triangle()
+    doc["accessors"][0] = {"componentType": 5126, "count": 10**9, "type": "VEC3"}
+    with pytest.raises(LuxelError) as e:
+        _load_doc(tmp_path, doc)
+    assert "accessors[0]: 'count' must be an integer from 0 to 268435456, got " in str(
+        e.value
+    )
+    # Within the limit, an accessor without data is still refused for POSITION ...
+    doc["accessors"][0]["count"] = 1000
+    with pytest.raises(LuxelError, match=r"accessors\[0\]: has no bufferView"):
+        _load_doc(tmp_path, doc)
+    # ... and accepted (all zeros) for another attribute at POSITION's count.
+    doc = _gltf_triangle()
+    doc["accessors"].append({"componentType": 5126, "count": 3, "type": "VEC3"})
+    doc["meshes"][0]["primitives"][0]["attributes"]["NORMAL"] = 2
+    (m,) = _load_doc(tmp_path, doc)
+    np.testing.assert_array_equal(m.normals, np.zeros((3, 3)))
+
+
+@pytest.mark.parametrize(
+    ("nodes", "roots", "bad"),
+    [
+        ([{"mesh": 0, "children": [0]}], [0], 0),  # its own child: hung
+        ([{"children": [1]}, {"mesh": 0, "children": [0]}], [0], 0),  # a 2-cycle
+        ([{"children": [1, 2]}, {"children": [2]}, {"mesh": 0}], [0], 2),  # two parents
+        # Node i lists node i + 1 forty times: 40^8 instances without the check.
+        ([{"children": [i + 1] * 40} for i in range(8)] + [{"mesh": 0}], [0], 8),
+    ],
+)
+def test_gltf_node_cycles_and_shared_children_are_refused(tmp_path, nodes, roots, bad):
+    doc = _gltf_triangle()
+    doc["nodes"], doc["scenes"] = nodes, [{"nodes": roots}]
+    with pytest.raises(LuxelError, match=rf"nodes\[{bad}\]: is reached twice"):
+        _load_doc(tmp_path, doc)
+    # Without a scene, the roots are the nodes nobody lists: a cycle has none.
+    del doc["scenes"]
+    if bad == 0:
+        with pytest.raises(LuxelError, match="no triangles"):
+            _load_doc(tmp_path, doc)
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (
+            lambda d: d["accessors"][0].update(count=4),
+            r"accessors\[0\]: 4 elements of 12 "
+            r"bytes, 12 apart from byte 0, need 48 bytes, but bufferViews\[0\] holds 36",
+        ),
+        (lambda d: d["accessors"][0].update(byteOffset=2**40), r"accessors\[0\]: .*need"),
+        (
+            lambda d: d["accessors"][0].update(byteOffset=-4),
+            r"'byteOffset' must be an "
+            r"integer from 0",
+        ),
+        (
+            lambda d: d["bufferViews"][0].update(byteStride=4),
+            r"bufferViews\[0\]: "
+            r"byteStride 4 must be an integer from 12",
+        ),
+        (
+            lambda d: d["bufferViews"][1].update(byteLength=600),
+            r"bufferViews\[1\]: bytes "
+            r"36 to 636 lie beyond the end of buffers\[0\] \(44 bytes\)",
+        ),
+        (
+            lambda d: d["buffers"][0].update(byteLength=10**6),
+            r"buffers\[0\]: declares "
+            r"1000000 bytes but holds 44",
+        ),
+        (
+            lambda d: d["accessors"][1].update(componentType=5126),
+            "indices must be unsigned integers",
+        ),
+        (
+            lambda d: d["accessors"][0].update(type="VEC2"),
+            r"type 'VEC2', but "
+            r"meshes\[0\].primitives\[0\].POSITION must be VEC3",
+        ),
+        (
+            lambda d: d["meshes"][0]["primitives"][0].update(indices=7),
+            r"refers to "
+            r"accessors\[7\], which does not exist \(the file has 2\)",
+        ),
+        (
+            lambda d: d["nodes"][0].update(matrix=[1.0] * 15),
+            r"nodes\[0\]: 'matrix' must "
+            r"be 16 finite numbers",
+        ),
+        (
+            lambda d: d["nodes"][0].update(scale=[1, float("nan"), 1]),
+            r"'scale' must be 3 "
+            r"finite numbers",
+        ),
+        (
+            lambda d: d["meshes"][0]["primitives"][0].update(mode=9),
+            "mode 9 is not a glTF primitive mode",
+        ),
+        (lambda d: d.update(accessors={}), "accessors: must be a JSON array"),
+        (lambda d: d["buffers"][0].update(uri="data:nothing"), r"malformed data URI"),
+    ],
+)
+def test_gltf_lies_about_data_are_named(tmp_path, edit, message):
+    doc = _gltf_triangle()
+    edit(doc)
+    with pytest.raises(LuxelError, match=message) as e:
+        _load_doc(tmp_path, doc)
+    assert "\n" not in str(e.value) and str(e.value).startswith(str(tmp_path / "t.gltf"))
+
+
+def test_gltf_instances_are_counted_before_they_are_read(tmp_path, monkeypatch):
+    import luxel.io.meshes as meshes
+
+    doc = _gltf_triangle()
+    doc["nodes"] = [{"children": list(range(1, 6))}] + [{"mesh": 0}] * 5
+    assert len(_load_doc(tmp_path, doc)) == 5
+    monkeypatch.setattr(meshes, "MAX_MESH_TRIANGLES", 4)  # five instances of one triangle
+    with pytest.raises(LuxelError, match="scene: the scene instances 5 triangles and 15 "
+                       "vertices, more than luxel reads"):  # fmt: skip
+        _load_doc(tmp_path, doc)
+
+
+def test_glb_chunk_lengths_that_lie(tmp_path):
+    js = json.dumps(_gltf_triangle()).encode()
+    js += b" " * (-len(js) % 4)
+    good = struct.pack("<II", len(js), 0x4E4F534A) + js
+    (tmp_path / "ok.glb").write_bytes(
+        struct.pack("<III", 0x46546C67, 2, 12 + len(good)) + good
+    )
+    assert len(load_mesh(tmp_path / "ok.glb")) == 1
+    for body, length, message in [
+        (
+            struct.pack("<II", 2**32 - 1, 0x4E4F534A) + js,
+            None,
+            "declares 4294967295 bytes",
+        ),
+        (good, 10**6, "header declares 1000000 bytes but the file has"),
+        (good[:8], None, "declares"),
+        (b"", None, "no JSON chunk"),
+    ]:
+        n = 12 + len(body) if length is None else length
+        (tmp_path / "bad.glb").write_bytes(struct.pack("<III", 0x46546C67, 2, n) + body)
+        with pytest.raises(LuxelError, match=message):
+            load_mesh(tmp_path / "bad.glb")
+
+
+def test_mesh_paths_that_are_not_files(tmp_path):
+    import os
+
+    os.symlink("loop.obj", tmp_path / "loop.obj")
+    with pytest.raises(LuxelError, match=r"loop\.obj: mesh file is a symbolic-link loop"):
+        load_mesh(tmp_path / "loop.obj")
+    (tmp_path / "dir.ply").mkdir()
+    with pytest.raises(LuxelError, match=r"dir\.ply: mesh file is a folder"):
+        load_mesh(tmp_path / "dir.ply")
+    os.mkfifo(tmp_path / "pipe.gltf")  # opening it would block forever
+    with pytest.raises(LuxelError, match="mesh file is not a regular file"):
+        load_mesh(tmp_path / "pipe.gltf")
+    with pytest.raises(LuxelError, match="NUL byte"):
+        load_mesh(tmp_path / "a\x00b.obj")
+    # A glTF buffer that is a link loop, and an OBJ library that is a pipe.
+    doc = _gltf_triangle()
+    doc["buffers"][0]["uri"] = "b.bin"
+    os.symlink("b.bin", tmp_path / "b.bin")
+    with pytest.raises(LuxelError, match=r"buffers\[0\]: uri 'b.bin' is a symbolic-link"):
+        _load_doc(tmp_path, doc)
+    os.mkfifo(tmp_path / "p.mtl")
+    (tmp_path / "p.obj").write_text("mtllib p.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    assert len(load_mesh(tmp_path / "p.obj")) == 1  # warned, not blocked
+
+
+def test_obj_libraries_and_textures_are_read_once(tmp_path, monkeypatch):
+    import luxel.io.meshes as meshes
+
+    PILImage.new("RGB", (1, 1), (255, 255, 255)).save(tmp_path / "t.png")
+    (tmp_path / "a.mtl").write_text("newmtl a\nmap_Kd t.png\nnewmtl b\nmap_Kd t.png\n")
+    faces = "usemtl a\nf 1 2 3\nusemtl b\nf 1 3 2\n"
+    verts = "v 0 0 0\nv 1 0 0\nv 0 1 0\n"
+    (tmp_path / "m.obj").write_text("mtllib a.mtl\n" * 1000 + verts + faces)
+    calls = []
+    real = meshes.read_image
+    monkeypatch.setattr(
+        meshes, "read_image", lambda *a, **k: calls.append(a) or real(*a, **k)
+    )
+    a, b = load_mesh(tmp_path / "m.obj")
+    assert len(calls) == 1
+    assert a.material.base_color_texture is b.material.base_color_texture
+
+
+def test_gltf_singular_node_transform_keeps_normals_finite(tmp_path):
+    doc = _gltf_triangle()
+    doc["accessors"].append({"componentType": 5126, "count": 3, "type": "VEC3"})
+    doc["meshes"][0]["primitives"][0]["attributes"]["NORMAL"] = 2
+    doc["nodes"][0]["scale"] = [0, 0, 0]  # legal in glTF: a hidden node
+    (m,) = _load_doc(tmp_path, doc)
+    assert np.isfinite(m.normals).all()
+
+
+def test_cofactor_is_determinant_times_inverse_transpose():
+    from luxel.io.meshes import _cofactor
+
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        m = rng.normal(size=(3, 3))
+        np.testing.assert_allclose(_cofactor(m), np.linalg.det(m) * np.linalg.inv(m).T,
+                                   atol=1e-12)  # fmt: skip
+
+
+def test_gltf_texture_copies_are_bounded(tmp_path, monkeypatch):
+    import luxel.io.meshes as meshes
+
+    buf = io.BytesIO()
+    PILImage.new("RGB", (4, 4), (255, 128, 0)).save(buf, format="PNG")
+    doc = _gltf_doc(buf.getvalue())
+    # Three materials, each with its own factor, all of the one 4x4 image.
+    doc["materials"] = [
+        {"pbrMetallicRoughness": {"baseColorFactor": [f, 1, 1, 1], "baseColorTexture":
+                                  {"index": 0}}} for f in (0.1, 0.2, 0.3)
+    ]  # fmt: skip
+    doc["meshes"] = [
+        {
+            "primitives": [
+                {"attributes": {"POSITION": 0}, "indices": 3, "material": i}
+                for i in range(3)
+            ]
+        }
+    ]
+    doc["nodes"] = [{"mesh": 0}]
+    doc["scenes"] = [{"nodes": [0]}]  # fmt: skip
+    assert len(_load_doc(tmp_path, doc)) == 3
+    monkeypatch.setattr(meshes, "MAX_MESH_TEXELS", 40)  # room for two copies of 16
+    with pytest.raises(LuxelError, match="scaled by their factors, hold more than 40"):
+        _load_doc(tmp_path, doc)
+
+
+def test_huge_normals_are_normalised_without_overflow(tmp_path):
+    head = _PLY_HEAD.format(fmt="ascii", nv=3, nf=1).replace(
+        "property float z\n", "property float z\nproperty double nx\n"
+        "property double ny\nproperty double nz\n"
+    )  # fmt: skip
+    rows = "".join(f"{p} 1e300 1e300 1e300\n" for p in ("0 0 0", "1 0 0", "0 1 0"))
+    (tmp_path / "n.ply").write_text(head + rows + "3 0 1 2\n")
+    (m,) = load_mesh(tmp_path / "n.ply")
+    np.testing.assert_allclose(m.normals, np.full((3, 3), 3**-0.5))
+
+
+@pytest.mark.parametrize("normal", ["0 0 inf", "nan 0 1", "-inf inf 0"])
+def test_non_finite_normals_are_named_without_a_warning(tmp_path, normal):
+    # filterwarnings = error: numpy's overflow and invalid-value warnings would raise.
+    head = _PLY_HEAD.format(fmt="ascii", nv=3, nf=1).replace(
+        "property float z\n", "property float z\nproperty double nx\n"
+        "property double ny\nproperty double nz\n"
+    )  # fmt: skip
+    rows = "".join(f"{p} {normal}\n" for p in ("0 0 0", "1 0 0", "0 1 0"))
+    (tmp_path / "n.ply").write_text(head + rows + "3 0 1 2\n")
+    with pytest.raises(LuxelError, match="non-finite normal"):
+        load_mesh(tmp_path / "n.ply")
