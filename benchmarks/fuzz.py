@@ -17,7 +17,10 @@ space and a time limit per input), and prints a table of what the readers did:
 Each new fault (reader, outcome, exception type and the line of luxel it came from) is
 shrunk by Hypothesis to a minimal input, which is saved under ``--out`` as the files
 themselves plus ``reproduce.py`` and ``outcome.txt``; inputs that hit an already saved
-fault are counted but not shrunk again. Input counts include the shrinking runs.
+fault are counted but not shrunk again, and timeouts and crashes (each run of which
+costs the whole time limit) are saved as found. Input counts include the shrinking
+runs. ``LUXEL_FUZZ_PROFILE=long`` is set, so every input class is generated, including
+those the CI profile leaves out (``luxel_fuzz.known.SLOW``).
 
 Usage::
 
@@ -30,6 +33,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from collections import Counter
@@ -37,14 +41,23 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests"))
+os.environ["LUXEL_FUZZ_PROFILE"] = "long"  # every input class (luxel_fuzz.known.enabled)
 
 from hypothesis import HealthCheck, Phase, given, seed, settings  # noqa: E402
-
 from luxel_fuzz.sandbox import Case, Outcome, Sandbox  # noqa: E402
 from luxel_fuzz.targets import TARGETS  # noqa: E402
 
-COLUMNS = ["loaded", "error", "wrapped", "exception", "warning", "message", "memory",
-           "timeout", "crashed"]  # fmt: skip
+COLUMNS = [
+    "loaded",
+    "error",
+    "wrapped",
+    "exception",
+    "warning",
+    "message",
+    "memory",
+    "timeout",
+    "crashed",
+]
 
 
 class Fault(Exception):
@@ -52,9 +65,17 @@ class Fault(Exception):
 
 
 def fuzz_reader(
-    name: str, box: Sandbox, *, seconds: float, examples: int | None, chunk: int,
-    first_seed: int, out: Path, known: dict, tally: Counter,
-) -> None:  # fmt: skip
+    name: str,
+    box: Sandbox,
+    *,
+    seconds: float,
+    examples: int | None,
+    chunk: int,
+    first_seed: int,
+    out: Path,
+    known: dict,
+    tally: Counter,
+) -> None:
     """Run one reader's strategy in chunks of ``chunk`` examples until the time or the
     example budget is spent, tallying every outcome into ``tally``."""
     strategy = TARGETS[name][1]
@@ -65,9 +86,15 @@ def fuzz_reader(
         left = chunk if examples is None else min(chunk, examples - tally["inputs"])
 
         @seed(first_seed + run)
-        @settings(max_examples=left, deadline=None, database=None, derandomize=False,
-                  suppress_health_check=list(HealthCheck), report_multiple_bugs=True,
-                  phases=[Phase.generate, Phase.target, Phase.shrink])  # fmt: skip
+        @settings(
+            max_examples=left,
+            deadline=None,
+            database=None,
+            derandomize=False,
+            suppress_health_check=list(HealthCheck),
+            report_multiple_bugs=True,
+            phases=[Phase.generate, Phase.target, Phase.shrink],
+        )
         @given(case=strategy)
         def one(case: Case) -> None:
             result = box.run(case)
@@ -80,6 +107,17 @@ def fuzz_reader(
             sig = result.signature(case.reader)
             if sig in known:
                 known[sig]["count"] += 1
+                return
+            if result.outcome in ("timeout", "crashed"):
+                # Each run costs the whole time limit: saved as found, not shrunk.
+                known[sig] = {
+                    "count": 1,
+                    "dir": str(save(out, name, len(known), case, result)),
+                }
+                print(
+                    f"  new fault (not shrunk): {name}: {result.describe()[:160]}",
+                    flush=True,
+                )
                 return
             latest[sig] = (case, result)  # the last failing run of a fault is its minimum
             if time.monotonic() < end + 120:  # shrink, but not forever past the budget
@@ -95,8 +133,10 @@ def fuzz_reader(
                     "count": 1,
                     "dir": str(save(out, name, len(known), case, result)),
                 }
-                print(f"  new fault: {name}: {result.describe().splitlines()[0][:160]}",
-                      flush=True)  # fmt: skip
+                print(
+                    f"  new fault: {name}: {result.describe().splitlines()[0][:160]}",
+                    flush=True,
+                )
         latest.clear()
         run += 1
 
@@ -116,11 +156,15 @@ def table(tallies: dict[str, Counter], seconds: dict[str, float]) -> str:
     total: Counter = Counter()
     for name, t in tallies.items():
         total.update(t)
-        lines.append(f"{name:<12}{t['inputs']:>8}{seconds[name]:>7.0f}"
-                     + "".join(f"{t[c]:>10}" for c in COLUMNS))  # fmt: skip
+        lines.append(
+            f"{name:<12}{t['inputs']:>8}{seconds[name]:>7.0f}"
+            + "".join(f"{t[c]:>10}" for c in COLUMNS)
+        )
     lines.append("-" * len(head))
-    lines.append(f"{'total':<12}{total['inputs']:>8}{sum(seconds.values()):>7.0f}"
-                 + "".join(f"{total[c]:>10}" for c in COLUMNS))  # fmt: skip
+    lines.append(
+        f"{'total':<12}{total['inputs']:>8}{sum(seconds.values()):>7.0f}"
+        + "".join(f"{total[c]:>10}" for c in COLUMNS)
+    )
     return "\n".join(lines)
 
 
@@ -179,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
         help="also write the tallies and faults as JSON here",
     )
     parser.add_argument("--list", action="store_true", help="list the readers and exit")
-    args = parser.parse_args(argv)  # fmt: skip
+    args = parser.parse_args(argv)
     if args.list:
         for name, (what, _) in TARGETS.items():
             print(f"{name:<12}{what}")
@@ -195,10 +239,17 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{name}: {TARGETS[name][0]}", flush=True)
             tallies[name] = Counter()
             start = time.monotonic()
-            fuzz_reader(name, box, seconds=per_reader if args.examples is None else 1e9,
-                        examples=args.examples, chunk=args.chunk,
-                        first_seed=args.seed * 1000 + 100 * i, out=args.out, known=known,
-                        tally=tallies[name])  # fmt: skip
+            fuzz_reader(
+                name,
+                box,
+                seconds=per_reader if args.examples is None else 1e9,
+                examples=args.examples,
+                chunk=args.chunk,
+                first_seed=args.seed * 1000 + 100 * i,
+                out=args.out,
+                known=known,
+                tally=tallies[name],
+            )
             seconds[name] = time.monotonic() - start
     finally:
         box.close()
@@ -209,11 +260,16 @@ def main(argv: list[str] | None = None) -> int:
     for sig, info in known.items():
         print(f"  {info['count']:>6}  {' | '.join(sig)}  -> {info['dir']}")
     if args.json:
-        args.json.write_text(json.dumps({
-            "tallies": {n: dict(t) for n, t in tallies.items()},
-            "seconds": seconds,
-            "faults": [{"signature": list(s), **i} for s, i in known.items()],
-        }, indent=2))  # fmt: skip
+        args.json.write_text(
+            json.dumps(
+                {
+                    "tallies": {n: dict(t) for n, t in tallies.items()},
+                    "seconds": seconds,
+                    "faults": [{"signature": list(s), **i} for s, i in known.items()],
+                },
+                indent=2,
+            )
+        )
     return 1 if known else 0
 
 

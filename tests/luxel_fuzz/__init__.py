@@ -22,14 +22,18 @@ import os
 
 from hypothesis import HealthCheck, settings
 
-from luxel_fuzz.known import known
-from luxel_fuzz.sandbox import Case, Outcome, sandbox
+from luxel_fuzz.known import KNOWN, known
+from luxel_fuzz.sandbox import Case, Outcome, Sandbox, sandbox
 
-__all__ = ["PROFILE", "check", "fuzz_settings"]
+__all__ = ["PROFILE", "check", "check_known", "fuzz_settings", "known_cases"]
 
 PROFILE = os.environ.get("LUXEL_FUZZ_PROFILE", "ci")
-_HEALTH = [HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.large_base_example,
-           HealthCheck.filter_too_much]  # fmt: skip
+_HEALTH = [
+    HealthCheck.too_slow,
+    HealthCheck.data_too_large,
+    HealthCheck.large_base_example,
+    HealthCheck.filter_too_much,
+]
 settings.register_profile(
     "luxel-fuzz-ci", deadline=None, suppress_health_check=_HEALTH, print_blob=True
 )
@@ -58,4 +62,41 @@ def check(case: Case) -> Outcome:
         f"{case.reader} reader on {case.entry} ({case.label}): {out.describe()}\n"
         f"reproduce with:\n{case.snippet()}"
     )
+    return out
+
+
+_KNOWN_SANDBOX: Sandbox | None = None
+#: Seconds a known fault's reproducer may take: each is a few kilobytes, and the ones
+#: that hang fail sooner so.
+KNOWN_TIME_LIMIT = 3.0
+
+
+def known_cases(*labels: str) -> list:
+    """The reproducers of the known faults (:data:`luxel_fuzz.known.KNOWN`) in input
+    classes ``labels``, as pytest parameters marked ``xfail(strict=True)``: each passes
+    as xfail while its fault stands, and fails as XPASS once it is fixed."""
+    import pytest
+
+    params = []
+    for entry in KNOWN:
+        if not set(entry.labels) & set(labels):
+            continue
+        for i, case in enumerate(entry.cases):
+            name = f"{case.label}-{entry.outcome}-{entry.type or 'none'}-{i}"
+            mark = pytest.mark.xfail(strict=True, reason=entry.reason)
+            params.append(pytest.param(case, id=name, marks=mark))
+    return params
+
+
+def check_known(case: Case) -> Outcome:
+    """:func:`check` for a known fault's reproducer, in a sandbox with a short time
+    limit (:data:`KNOWN_TIME_LIMIT`), which no known fault may pass."""
+    global _KNOWN_SANDBOX
+    if _KNOWN_SANDBOX is None:
+        import atexit
+
+        _KNOWN_SANDBOX = Sandbox(seconds=KNOWN_TIME_LIMIT)
+        atexit.register(_KNOWN_SANDBOX.close)
+    out = _KNOWN_SANDBOX.run(case)
+    assert out.ok, f"{case.reader} reader on {case.entry}: {out.describe()}"
     return out

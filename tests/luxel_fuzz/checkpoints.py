@@ -36,12 +36,22 @@ def _npy(arr: np.ndarray) -> bytes:
 
 def _lying_npy(draw) -> bytes:
     """A ``.npy`` whose header declares far more (or other) data than follows."""
-    shape = draw(st.sampled_from(["(100000, 100000, 3)", "(10000000000,)", "(-1, 3)",
-                                  "(3, 3, 3)", "()", "(1, 2**40)"]))  # fmt: skip
+    shape = draw(
+        st.sampled_from(
+            [
+                "(100000, 100000, 3)",
+                "(10000000000,)",
+                "(-1, 3)",
+                "(3, 3, 3)",
+                "()",
+                "(1, 2**40)",
+            ]
+        )
+    )
     descr = draw(
         st.sampled_from(["'<f8'", "'<i8'", "'|O'", "'<c16'", "'>f8'", "'<U9'", "'xyz'"])
     )
-    header = "{'descr': %s, 'fortran_order': False, 'shape': %s, }" % (descr, shape)
+    header = f"{{'descr': {descr}, 'fortran_order': False, 'shape': {shape}, }}"
     if draw(st.booleans()):
         header = draw(
             st.sampled_from(["{", "[]", "{'descr': '<f8'}", "__import__('os')"])
@@ -76,12 +86,34 @@ def _meta(draw, k) -> np.ndarray | bytes:
             del meta[key]
     text = json.dumps(meta)
     if k.structure and draw(st.integers(0, 2)) == 0:
-        text = draw(st.sampled_from(["", "not json", "[]", "3", "null", '"x"', "[" * 100_000 + "]" * 100_000,
-                                     '{"version": 2, "fingerprint": ' + "[" * 5000 + "]" * 5000 + "}"]))  # fmt: skip
+        text = draw(
+            st.sampled_from(
+                [
+                    "",
+                    "not json",
+                    "[]",
+                    "3",
+                    "null",
+                    '"x"',
+                    "[" * 100_000 + "]" * 100_000,
+                    '{"version": 2, "fingerprint": ' + "[" * 5000 + "]" * 5000 + "}",
+                ]
+            )
+        )
     arr = np.array(text)
     if k.numbers and draw(st.integers(0, 3)) == 0:
-        arr = draw(st.sampled_from([np.array([text, text]), np.array(3), np.array(text.encode()), np.array([]),
-                                    np.array([[text]]), np.array(text, dtype=object)]))  # fmt: skip
+        arr = draw(
+            st.sampled_from(
+                [
+                    np.array([text, text]),
+                    np.array(3),
+                    np.array(text.encode()),
+                    np.array([]),
+                    np.array([[text]]),
+                    np.array(text, dtype=object),
+                ]
+            )
+        )
     return arr
 
 
@@ -160,4 +192,4 @@ def checkpoint_cases(draw) -> Case:
                 [b"", b"PK\x03\x04", _npy(np.zeros(3)), draw(st.binary(max_size=64))]
             )
         )
-    return Case("checkpoint", "c.npz", {"c.npz": data}, label="npz")
+    return Case("checkpoint", "c.npz", {"c.npz": data}, label="checkpoint")

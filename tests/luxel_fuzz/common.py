@@ -36,20 +36,77 @@ __all__ = [
 #: Numbers as text that readers get wrong: non-finite, beyond float and integer ranges,
 #: 400 digits, other bases and separators, empty, not numbers at all.
 HOSTILE_NUMBERS = (
-    "nan", "-nan", "NaN", "inf", "-inf", "Infinity", "-Infinity",
-    "1e308", "-1e308", "1e309", "-1e400", "1e-400", "4.9e-324", "-0", "-0.0",
-    "2147483647", "2147483648", "-2147483649", "4294967295", "4294967296",
-    "9223372036854775807", "9223372036854775808", "-9223372036854775809",
-    "18446744073709551616", "99999999999", "1" * 400, "-" + "9" * 400,
-    "0x1F", "1_000", "1e", ".", "", "+", "-", "1.5.2", "1,5", "\u0661", "1e5", "3.0",
-    "abc", "true", "[1]",
-)  # fmt: skip
+    "nan",
+    "-nan",
+    "NaN",
+    "inf",
+    "-inf",
+    "Infinity",
+    "-Infinity",
+    "1e308",
+    "-1e308",
+    "1e309",
+    "-1e400",
+    "1e-400",
+    "4.9e-324",
+    "-0",
+    "-0.0",
+    "2147483647",
+    "2147483648",
+    "-2147483649",
+    "4294967295",
+    "4294967296",
+    "9223372036854775807",
+    "9223372036854775808",
+    "-9223372036854775809",
+    "18446744073709551616",
+    "99999999999",
+    "1" * 400,
+    "-" + "9" * 400,
+    "0x1F",
+    "1_000",
+    "1e",
+    ".",
+    "",
+    "+",
+    "-",
+    "1.5.2",
+    "1,5",
+    "\u0661",
+    "1e5",
+    "3.0",
+    "abc",
+    "true",
+    "[1]",
+)
 #: Integers (as Python ints) around every boundary a count or an index may cross.
 HOSTILE_INTS = (
-    -(2**63) - 1, -(2**63), -(2**31) - 1, -(2**31), -65536, -1, 0, 1, 2, 3, 255, 256,
-    65535, 65536, 2**31 - 1, 2**31, 2**32 - 1, 2**32, 10**9, 99999999999, 2**53 + 1,
-    2**63 - 1, 2**63, 2**64, 10**400,
-)  # fmt: skip
+    -(2**63) - 1,
+    -(2**63),
+    -(2**31) - 1,
+    -(2**31),
+    -65536,
+    -1,
+    0,
+    1,
+    2,
+    3,
+    255,
+    256,
+    65535,
+    65536,
+    2**31 - 1,
+    2**31,
+    2**32 - 1,
+    2**32,
+    10**9,
+    99999999999,
+    2**53 + 1,
+    2**63 - 1,
+    2**63,
+    2**64,
+    10**400,
+)
 
 
 @dataclass(frozen=True)
@@ -102,9 +159,21 @@ def json_number(k: Knobs, lo: float = -10.0, hi: float = 10.0):
     if not k.numbers:
         return valid
     wrong = st.sampled_from(
-        [float("nan"), float("inf"), -float("inf"), 1e308, -1e308, 10**400, "1", None,
-         True, [], [1.0], {}]
-    )  # fmt: skip
+        [
+            float("nan"),
+            float("inf"),
+            -float("inf"),
+            1e308,
+            -1e308,
+            10**400,
+            "1",
+            None,
+            True,
+            [],
+            [1.0],
+            {},
+        ]
+    )
     return st.one_of(valid, valid, valid, wrong)
 
 
@@ -132,10 +201,21 @@ def mutate(draw, data: bytes) -> bytes:
         n = len(data)
         op = draw(
             st.sampled_from(
-                ["truncate", "truncate", "cut", "insert", "overwrite", "repeat", "bom",
-                 "utf16", "nul", "invalid", "flip"]
+                [
+                    "truncate",
+                    "truncate",
+                    "cut",
+                    "insert",
+                    "overwrite",
+                    "repeat",
+                    "bom",
+                    "utf16",
+                    "nul",
+                    "invalid",
+                    "flip",
+                ]
             )
-        )  # fmt: skip
+        )
         i = draw(st.integers(0, n))
         j = draw(st.integers(i, n))
         if op == "truncate":
@@ -175,9 +255,24 @@ def mutate(draw, data: bytes) -> bytes:
 
 #: What a file name inside a file may point at, besides a generated file.
 REFERENCE_KINDS = (
-    "file", "file", "file", "missing", "folder", "self-loop", "loop", "dangling",
-    "dev-zero", "fifo", "nul", "long", "empty", "dot", "parent", "absolute", "spaces",
-)  # fmt: skip
+    "file",
+    "file",
+    "file",
+    "missing",
+    "folder",
+    "self-loop",
+    "loop",
+    "dangling",
+    "dev-zero",
+    "fifo",
+    "nul",
+    "long",
+    "empty",
+    "dot",
+    "parent",
+    "absolute",
+    "spaces",
+)
 
 
 def reference(draw, name: str, content: bytes | None, *, hostile: bool = True):

@@ -220,8 +220,18 @@ def exr_bytes(draw) -> bytes:
     chlist += b"\0"
     window = (0, 0, width - 1, height - 1)
     if k.numbers and draw(st.booleans()):
-        window = draw(st.sampled_from([(0, 0, 2**30, 2**30), (0, 0, -5, -5), (-(2**31), -(2**31), 2**31 - 1, 2**31 - 1),
-                                       (0, 0, 65535, 0), (0, 0, 0, 10**6), (5, 5, 4, 4)]))  # fmt: skip
+        window = draw(
+            st.sampled_from(
+                [
+                    (0, 0, 2**30, 2**30),
+                    (0, 0, -5, -5),
+                    (-(2**31), -(2**31), 2**31 - 1, 2**31 - 1),
+                    (0, 0, 65535, 0),
+                    (0, 0, 0, 10**6),
+                    (5, 5, 4, 4),
+                ]
+            )
+        )
     compression = (
         0
         if not k.numbers
@@ -296,8 +306,13 @@ def pillow_bytes(draw, fmt: str) -> bytes:
     img.save(out, format=fmt)
     data = bytearray(out.getvalue())
     if k.numbers and fmt == "BMP" and len(data) >= 26:
-        struct.pack_into("<ii", data, 18, draw(st.sampled_from([w, 0, -w, 2**31 - 1, 100000])),
-                         draw(st.sampled_from([h, 0, -h, -(2**31), 2**31 - 1, 100000])))  # fmt: skip
+        struct.pack_into(
+            "<ii",
+            data,
+            18,
+            draw(st.sampled_from([w, 0, -w, 2**31 - 1, 100000])),
+            draw(st.sampled_from([h, 0, -h, -(2**31), 2**31 - 1, 100000])),
+        )
     if k.numbers and fmt == "TGA" and len(data) >= 16:
         struct.pack_into(
             "<HH",

@@ -141,12 +141,31 @@ def obj_files(draw, stem: str = "m") -> dict:
 # ---- PLY -----------------------------------------------------------------------------
 
 _PLY_PACK = {
-    "char": "b", "uchar": "B", "short": "h", "ushort": "H", "int": "i", "uint": "I",
-    "float": "f", "double": "d", "int8": "b", "uint8": "B", "int16": "h",
-    "uint16": "H", "int32": "i", "uint32": "I", "float32": "f", "float64": "d",
-}  # fmt: skip
-_PLY_RANGE = {"b": (-128, 127), "B": (0, 255), "h": (-(2**15), 2**15 - 1),
-              "H": (0, 2**16 - 1), "i": (-(2**31), 2**31 - 1), "I": (0, 2**32 - 1)}  # fmt: skip
+    "char": "b",
+    "uchar": "B",
+    "short": "h",
+    "ushort": "H",
+    "int": "i",
+    "uint": "I",
+    "float": "f",
+    "double": "d",
+    "int8": "b",
+    "uint8": "B",
+    "int16": "h",
+    "uint16": "H",
+    "int32": "i",
+    "uint32": "I",
+    "float32": "f",
+    "float64": "d",
+}
+_PLY_RANGE = {
+    "b": (-128, 127),
+    "B": (0, 255),
+    "h": (-(2**15), 2**15 - 1),
+    "H": (0, 2**16 - 1),
+    "i": (-(2**31), 2**31 - 1),
+    "I": (0, 2**32 - 1),
+}
 
 
 def _ply_value(draw, k, code: str, lo: float, hi: float):
@@ -171,9 +190,17 @@ def ply_files(draw, stem: str = "m") -> dict:
     fmt = draw(
         st.sampled_from(["ascii", "binary_little_endian", "binary_big_endian"])
         if not k.numbers
-        else st.sampled_from(["ascii", "binary_little_endian", "binary_big_endian",
-                              "binary", "", "ascii 2.0"])
-    )  # fmt: skip
+        else st.sampled_from(
+            [
+                "ascii",
+                "binary_little_endian",
+                "binary_big_endian",
+                "binary",
+                "",
+                "ascii 2.0",
+            ]
+        )
+    )
     scalar_types = ["float", "double", "float32", "uchar", "int", "short"]
     bad_types = ["float128", "list", "", "string"]
     count_types = ["uchar", "uint8", "int", "uint", "ushort", "char"]
@@ -182,8 +209,19 @@ def ply_files(draw, stem: str = "m") -> dict:
 
     def declared(n: int) -> str:
         if k.numbers and draw(st.booleans()):
-            return draw(st.sampled_from([*map(str, HOSTILE_INTS), str(n + 1), str(max(n - 1, 0)),
-                                          "99999999999", "x", "1e3", ""]))  # fmt: skip
+            return draw(
+                st.sampled_from(
+                    [
+                        *map(str, HOSTILE_INTS),
+                        str(n + 1),
+                        str(max(n - 1, 0)),
+                        "99999999999",
+                        "x",
+                        "1e3",
+                        "",
+                    ]
+                )
+            )
         return str(n)
 
     vprops = [(draw(st.sampled_from(scalar_types[:3])), c) for c in "xyz"]
@@ -231,7 +269,7 @@ def ply_files(draw, stem: str = "m") -> dict:
     order = ">" if fmt == "binary_big_endian" else "<"
     binary = fmt.startswith("binary")
     body = b""
-    for name, n, props, lst in elements:
+    for _, n, props, lst in elements:
         for _ in range(n):
             row_text, row_bin = [], b""
             for t, _p in props:
@@ -368,8 +406,10 @@ def gltf_files(draw, stem: str = "m", binary: bool | None = None) -> dict:
     index_type = draw(st.sampled_from([5121, 5123, 5125]))
     n_idx = draw(st.integers(0, 12))
     hi = nv - 1 if not k.numbers else nv + 2
-    indices = np.array(draw(st.lists(st.integers(0, hi), min_size=n_idx, max_size=n_idx)),
-                       np.dtype(_COMPONENT[index_type]))  # fmt: skip
+    indices = np.array(
+        draw(st.lists(st.integers(0, hi), min_size=n_idx, max_size=n_idx)),
+        np.dtype(_COMPONENT[index_type]),
+    )
     arrays = {
         "POSITION": (positions, 5126, "VEC3", nv),
         "indices": (indices, index_type, "SCALAR", n_idx),

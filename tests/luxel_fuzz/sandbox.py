@@ -103,6 +103,14 @@ class Case:
     options: dict = field(default_factory=dict)
     label: str = ""
 
+    def __repr__(self) -> str:
+        # Short, for Hypothesis's report; the failure message carries snippet().
+        shown = {
+            n: f"<{len(c)} bytes>" if isinstance(c, bytes) else c
+            for n, c in self.files.items()
+        }
+        return f"Case({self.reader!r}, {self.entry!r}, {shown}, {self.options})"
+
     def write(self, folder: Path) -> Path:
         """Create the files under ``folder``; return the entry's path."""
         for name, content in self.files.items():
@@ -131,8 +139,10 @@ class Case:
                 lines.append(f"Path({name!r}).mkdir()")
             elif len(content) > 600:  # compressed, so that bombs stay short
                 packed = base64.b64encode(zlib.compress(content, 9)).decode()
-                lines.append(f"Path({name!r}).write_bytes(zlib.decompress("
-                             f"base64.b64decode({packed!r})))")  # fmt: skip
+                lines.append(
+                    f"Path({name!r}).write_bytes(zlib.decompress("
+                    f"base64.b64decode({packed!r})))"
+                )
             else:
                 lines.append(f"Path({name!r}).write_bytes({content!r})")
         call = {
@@ -278,15 +288,21 @@ class Sandbox:
                 line = self._readline(self.seconds)
             if line is None:
                 self._stop()
-                return Outcome("timeout", seconds=time.monotonic() - start,
-                               message=f"no answer within {self.seconds:g} s")  # fmt: skip
+                return Outcome(
+                    "timeout",
+                    seconds=time.monotonic() - start,
+                    message=f"no answer within {self.seconds:g} s",
+                )
             if not line:
                 code = self.proc.wait()
                 tail = self._stderr()
                 self._stop()
                 how = f"signal {-code}" if code < 0 else f"exit status {code}"
-                return Outcome("crashed", message=f"the reader's process died ({how})",
-                               traceback=tail)  # fmt: skip
+                return Outcome(
+                    "crashed",
+                    message=f"the reader's process died ({how})",
+                    traceback=tail,
+                )
             out = Outcome(**json.loads(line))
             out.message = out.message.replace(f"{folder}/", "")
         finally:

@@ -51,6 +51,11 @@ _TINY_HDR = b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 1 +X 2\n" + bytes(
 )
 
 
+def _one(draw, *options):
+    """One of ``options``."""
+    return draw(st.sampled_from(options))
+
+
 def _image_file(draw, stem: str, hostile: bool = True) -> tuple[str, dict]:
     """A reference to a small image (PNG or HDR, sometimes broken) and its files."""
     ext = draw(st.sampled_from([".png", ".png", ".hdr"]))
@@ -104,8 +109,22 @@ def _value(draw, k, kind: str, lo: float = -5, hi: float = 5):
 
     def num():
         if k.numbers and draw(st.integers(0, 3)) == 0:
-            return draw(st.sampled_from([float("nan"), float("inf"), -float("inf"), 1e308, -1.0, 0.0,
-                                         Raw("1e400"), Raw("9" * 400), Raw("-" + "9" * 400), 10**18]))  # fmt: skip
+            return draw(
+                st.sampled_from(
+                    [
+                        float("nan"),
+                        float("inf"),
+                        -float("inf"),
+                        1e308,
+                        -1.0,
+                        0.0,
+                        Raw("1e400"),
+                        Raw("9" * 400),
+                        Raw("-" + "9" * 400),
+                        10**18,
+                    ]
+                )
+            )
         return draw(st.floats(lo, hi, allow_nan=False))
 
     if k.numbers and draw(st.integers(0, 7)) == 0:
@@ -260,8 +279,14 @@ def _toml_doc(draw) -> tuple[str, dict]:
     doc: dict = {}
     if draw(st.booleans()):
         cam: dict = {}
-        for key, kind in [("eye", "vec3"), ("look_at", "vec3"), ("up", "vec3"), ("fov", "number"),
-                          ("lens_radius", "number"), ("focus_distance", "number")]:  # fmt: skip
+        for key, kind in [
+            ("eye", "vec3"),
+            ("look_at", "vec3"),
+            ("up", "vec3"),
+            ("fov", "number"),
+            ("lens_radius", "number"),
+            ("focus_distance", "number"),
+        ]:
             if draw(st.booleans()):
                 cam[key] = _value(draw, k, kind, 0, 90 if key == "fov" else 5)
         if k.structure and draw(st.booleans()):
@@ -280,17 +305,38 @@ def _toml_doc(draw) -> tuple[str, dict]:
                 st.sampled_from(["box", "tent", "gaussian", "mitchell"])
             )
             if draw(st.booleans()):
-                film["filter"] = {"type": "gaussian", "radius": _value(draw, k, "number", 0, 4),
-                                  "sigma": _value(draw, k, "number", 0, 2)}  # fmt: skip
+                film["filter"] = {
+                    "type": "gaussian",
+                    "radius": _value(draw, k, "number", 0, 4),
+                    "sigma": _value(draw, k, "number", 0, 2),
+                }
         if draw(st.booleans()):
             film["exposure"] = _value(draw, k, "number")
         doc["film"] = film
     if draw(st.booleans()):
-        doc["sampler"] = {"type": draw(st.sampled_from(["independent", "stratified", "sobol", "halton"])),
-                          "spp": _value(draw, k, "int", 1, 64), "seed": _value(draw, k, "int", 0, 9)}  # fmt: skip
+        doc["sampler"] = {
+            "type": draw(
+                st.sampled_from(["independent", "stratified", "sobol", "halton"])
+            ),
+            "spp": _value(draw, k, "int", 1, 64),
+            "seed": _value(draw, k, "int", 0, 9),
+        }
     if draw(st.booleans()):
-        kind = draw(st.sampled_from(["path", "direct", "ao", "albedo", "depth", "normal", "randomwalk",
-                                     "irradiance_cache", "bdpt"]))  # fmt: skip
+        kind = draw(
+            st.sampled_from(
+                [
+                    "path",
+                    "direct",
+                    "ao",
+                    "albedo",
+                    "depth",
+                    "normal",
+                    "randomwalk",
+                    "irradiance_cache",
+                    "bdpt",
+                ]
+            )
+        )
         integ: dict = {"type": kind}
         for key, vk in [
             ("max_depth", "int"),
@@ -465,14 +511,31 @@ def _pbrt_shape(draw, k, files: dict, stem: str) -> str:
 def _pbrt_world(draw, k, files: dict, depth: int = 0) -> list[str]:
     lines = []
     for i in range(draw(st.integers(1, 6))):
-        kinds = ["shape", "shape", "material", "named", "texture", "light", "area", "attribute",
-                 "transform", "object", "include", "reverse", "coordsys"]  # fmt: skip
+        kinds = [
+            "shape",
+            "shape",
+            "material",
+            "named",
+            "texture",
+            "light",
+            "area",
+            "attribute",
+            "transform",
+            "object",
+            "include",
+            "reverse",
+            "coordsys",
+        ]
         kind = draw(st.sampled_from(kinds + (["unknown"] if k.structure else [])))
         if kind == "shape":
             lines.append(_pbrt_shape(draw, k, files, f"p{depth}{i}"))
         elif kind == "material":
-            m = draw(st.sampled_from(["diffuse", "conductor", "dielectric", "coateddiffuse", "interface"]
-                                     + (["measured"] if k.structure else [])))  # fmt: skip
+            m = draw(
+                st.sampled_from(
+                    ["diffuse", "conductor", "dielectric", "coateddiffuse", "interface"]
+                    + (["measured"] if k.structure else [])
+                )
+            )
             param = draw(
                 st.sampled_from(
                     ["rgb reflectance", "float roughness", "float eta", "spectrum eta"]
@@ -481,28 +544,38 @@ def _pbrt_world(draw, k, files: dict, depth: int = 0) -> list[str]:
             size = 3 if param.startswith("rgb") else 1
             if param == "spectrum eta" and draw(st.booleans()):
                 lines.append(
-                    f'Material "{m}" "spectrum eta" "{draw(st.sampled_from(["metal-Cu-eta", "glass-BK7", "nope"]))}"'
+                    f'Material "{m}" "spectrum eta" '
+                    f'"{_one(draw, "metal-Cu-eta", "glass-BK7", "nope")}"'
                 )
             else:
                 lines.append(f'Material "{m}" {_pbrt_param(draw, k, param, size, 0, 2)}')
         elif kind == "named":
             name = draw(st.sampled_from(["a", "b", ""]))
             lines.append(
-                f'MakeNamedMaterial "{name}" "string type" "{draw(st.sampled_from(["diffuse", "x"]))}"'
+                f'MakeNamedMaterial "{name}" "string type" "{_one(draw, "diffuse", "x")}"'
             )
             lines.append(f'NamedMaterial "{draw(st.sampled_from([name, "missing"]))}"')
         elif kind == "texture":
             ref, more = _image_file(draw, f"t{depth}{i}", hostile=k.structure)
             files.update(more)
-            tex = draw(st.sampled_from(["imagemap", "checkerboard", "scale", "constant"]
-                                       + (["marble"] if k.structure else [])))  # fmt: skip
+            tex = draw(
+                st.sampled_from(
+                    ["imagemap", "checkerboard", "scale", "constant"]
+                    + (["marble"] if k.structure else [])
+                )
+            )
             lines.append(
-                f'Texture "t" "spectrum" "{tex}" "string filename" "{ref}" {_pbrt_param(draw, k, "float uscale", 1, 0, 4)}'
+                f'Texture "t" "spectrum" "{tex}" "string filename" "{ref}" '
+                + _pbrt_param(draw, k, "float uscale", 1, 0, 4)
             )
             lines.append('Material "diffuse" "texture reflectance" "t"')
         elif kind == "light":
-            light = draw(st.sampled_from(["point", "spot", "distant", "infinite"]
-                                         + (["goniometric"] if k.structure else [])))  # fmt: skip
+            light = draw(
+                st.sampled_from(
+                    ["point", "spot", "distant", "infinite"]
+                    + (["goniometric"] if k.structure else [])
+                )
+            )
             text = f'LightSource "{light}" {_pbrt_param(draw, k, "rgb L", 3, 0, 5)}'
             if light == "infinite" and draw(st.booleans()):
                 ref, more = _image_file(draw, f"env{depth}{i}", hostile=k.structure)
@@ -522,8 +595,19 @@ def _pbrt_world(draw, k, files: dict, depth: int = 0) -> list[str]:
             )
             lines += ["AttributeBegin", *inner, end]
         elif kind == "transform":
-            op = draw(st.sampled_from(["Translate 3", "Scale 3", "Rotate 4", "Transform [16]", "ConcatTransform [16]",
-                                       "LookAt 9", "Identity 0"]))  # fmt: skip
+            op = draw(
+                st.sampled_from(
+                    [
+                        "Translate 3",
+                        "Scale 3",
+                        "Rotate 4",
+                        "Transform [16]",
+                        "ConcatTransform [16]",
+                        "LookAt 9",
+                        "Identity 0",
+                    ]
+                )
+            )
             name, n = op.split()
             if n.startswith("["):
                 lines.append(f"{name} [ {_pbrt_numbers(draw, k, int(n[1:-1]))} ]")
@@ -536,12 +620,24 @@ def _pbrt_world(draw, k, files: dict, depth: int = 0) -> list[str]:
         elif kind == "reverse":
             lines.append("ReverseOrientation")
         elif kind == "coordsys":
-            lines.append(
-                f'CoordinateSystem "c" CoordSysTransform "{draw(st.sampled_from(["c", "camera", "nope"]))}"'
-            )
+            system = _one(draw, "c", "camera", "nope")
+            lines.append(f'CoordinateSystem "c" CoordSysTransform "{system}"')
         else:
-            lines.append(draw(st.sampled_from(['Shpe "sphere"', "MakeNamedMedium", '"dangling string', "[ 1 2",
-                                               'Shape "sphere" "float radius" [ 1', "]", "WorldBegin"])))  # fmt: skip
+            lines.append(
+                draw(
+                    st.sampled_from(
+                        [
+                            'Shpe "sphere"',
+                            "MakeNamedMedium",
+                            '"dangling string',
+                            "[ 1 2",
+                            'Shape "sphere" "float radius" [ 1',
+                            "]",
+                            "WorldBegin",
+                        ]
+                    )
+                )
+            )
     return lines
 
 
@@ -622,24 +718,33 @@ def pbrt_cases(draw) -> Case:
         )
         head.append(f'Camera "{camera}" {_pbrt_param(draw, k, "float fov", 1, 1, 90)}')
     if draw(st.booleans()):
-        head.append(f'Film "rgb" {_pbrt_param(draw, k, "integer xresolution", 1, 1, 64)} '
-                    f'{_pbrt_param(draw, k, "integer yresolution", 1, 1, 64)}')  # fmt: skip
+        head.append(
+            f'Film "rgb" {_pbrt_param(draw, k, "integer xresolution", 1, 1, 64)} '
+            f"{_pbrt_param(draw, k, 'integer yresolution', 1, 1, 64)}"
+        )
     if draw(st.booleans()):
-        head.append(f'Sampler "{draw(st.sampled_from(["halton", "stratified", "independent"]))}" '
-                    f'{_pbrt_param(draw, k, "integer pixelsamples", 1, 1, 64)}')  # fmt: skip
+        head.append(
+            f'Sampler "{draw(st.sampled_from(["halton", "stratified", "independent"]))}" '
+            f"{_pbrt_param(draw, k, 'integer pixelsamples', 1, 1, 64)}"
+        )
     if draw(st.booleans()):
-        head.append(f'Integrator "{draw(st.sampled_from(["path", "volpath", "ambientocclusion"]))}" '
-                    f'{_pbrt_param(draw, k, "integer maxdepth", 1, 0, 8)}')  # fmt: skip
+        head.append(
+            f'Integrator "{_one(draw, "path", "volpath", "ambientocclusion")}" '
+            f"{_pbrt_param(draw, k, 'integer maxdepth', 1, 0, 8)}"
+        )
     if draw(st.booleans()):
-        head.append(f'PixelFilter "{draw(st.sampled_from(["gaussian", "box", "triangle"]))}" '
-                    f'{_pbrt_param(draw, k, "float xradius", 1, 0, 3)}')  # fmt: skip
+        head.append(
+            f'PixelFilter "{draw(st.sampled_from(["gaussian", "box", "triangle"]))}" '
+            f"{_pbrt_param(draw, k, 'float xradius', 1, 0, 3)}"
+        )
     world = _pbrt_world(draw, k, files)
     lines = (
         head
         + (["WorldBegin"] if not (k.structure and draw(st.integers(0, 4)) == 0) else [])
         + world
     )
-    if k.structure:
+    if k.structure and draw(st.integers(0, 3)) == 0:
+        # Directives out of order, now and then: always would break every block.
         lines = draw(st.permutations(lines))
     data = ("\n".join(lines) + "\n").encode()
     if k.bytes:
@@ -715,7 +820,8 @@ def _xml_transform(draw, k) -> str:
         )
         if op == "translate":
             ops.append(
-                f'<translate x="{draw(number_text(k))}" y="{draw(number_text(k))}" z="{draw(number_text(k))}"/>'
+                f'<translate x="{draw(number_text(k))}" y="{draw(number_text(k))}" '
+                f'z="{draw(number_text(k))}"/>'
             )
         elif op == "scale":
             ops.append(f'<scale value="{draw(number_text(k, 0, 3))}"/>')
@@ -724,11 +830,12 @@ def _xml_transform(draw, k) -> str:
         elif op == "matrix":
             n = 16 if not k.numbers else draw(st.sampled_from([16, 16, 9, 15]))
             ops.append(
-                f'<matrix value="{" ".join(draw(number_text(k, -2, 2)) for _ in range(n))}"/>'
+                f'<matrix value="{_attr_value(draw, k, -2, 2, n).replace(",", "")}"/>'
             )
         elif op == "lookat":
             ops.append(
-                f'<lookat origin="{_attr_value(draw, k, -5, 5, 3)}" target="{_attr_value(draw, k, -5, 5, 3)}" up="0, 1, 0"/>'
+                f'<lookat origin="{_attr_value(draw, k, -5, 5, 3)}" '
+                f'target="{_attr_value(draw, k, -5, 5, 3)}" up="0, 1, 0"/>'
             )
         else:
             ops.append("<shear/>")
@@ -749,7 +856,8 @@ def _xml_bsdf(draw, k, files: dict, ids: list, depth: int = 0, top: bool = False
         kinds.append("ref")
     kind = draw(st.sampled_from(kinds + (["hair"] if k.structure else [])))
     if kind == "ref":
-        return f'<ref id="{draw(st.sampled_from(ids + (["missing"] if k.structure else [])))}"/>'
+        target = draw(st.sampled_from(ids + (["missing"] if k.structure else [])))
+        return f'<ref id="{target}"/>'
     ident = f"b{len(ids)}"
     if k.structure and draw(st.integers(0, 3)) == 0:
         ident = "b0"  # a duplicate id
@@ -764,7 +872,10 @@ def _xml_bsdf(draw, k, files: dict, ids: list, depth: int = 0, top: bool = False
             ref, more = _image_file(draw, f"bsdf{len(ids)}", hostile=k.structure)
             files.update(more)
             tex = draw(st.sampled_from(["bitmap", "checkerboard"]))
-            inner = f'<texture type="{tex}" name="reflectance"><string name="filename" value="{ref}"/></texture>'
+            inner = (
+                f'<texture type="{tex}" name="reflectance">'
+                f'<string name="filename" value="{ref}"/></texture>'
+            )
     elif kind in ("conductor", "roughconductor"):
         metal = draw(st.sampled_from(["Au", "Cu"] + (["x"] if k.structure else [])))
         inner = f'<string name="material" value="{metal}"/>'
@@ -819,8 +930,11 @@ def _xml_include(draw, k, files: dict) -> str:
     if kind == "fanout":
         levels, m = draw(st.integers(2, 12)), draw(st.integers(2, 10))
         for level in range(levels):
-            files[f"f{level}.xml"] = ('<scene version="3.0.0">' + f'<include filename="f{level + 1}.xml"/>' * m
-                                      + "</scene>").encode()  # fmt: skip
+            files[f"f{level}.xml"] = (
+                '<scene version="3.0.0">'
+                + f'<include filename="f{level + 1}.xml"/>' * m
+                + "</scene>"
+            ).encode()
         files[f"f{levels}.xml"] = b'<scene version="3.0.0"><shape type="sphere"/></scene>'
         return '<include filename="f0.xml"/>'
     ref, more = reference(draw, "x.xml", None)
@@ -846,13 +960,15 @@ def mitsuba_cases(draw) -> Case:
     if draw(st.booleans()):
         spp = "$spp" if "spp" in defaults else draw(int_text(k, 1, 64))
         sensor = (
-            f'<sensor type="{draw(st.sampled_from(["perspective", "thinlens", "orthographic"]))}">'
-            f"{_prop(draw, k, 'float', 'fov', 1, 90)}{_xml_transform(draw, k) if draw(st.booleans()) else ''}"
-            f'<sampler type="{draw(st.sampled_from(["independent", "stratified", "sobol", "x"]))}">'
+            f'<sensor type="{_one(draw, "perspective", "thinlens", "orthographic")}">'
+            f"{_prop(draw, k, 'float', 'fov', 1, 90)}"
+            f"{_xml_transform(draw, k) if draw(st.booleans()) else ''}"
+            f'<sampler type="{_one(draw, "independent", "stratified", "sobol", "x")}">'
             f'<integer name="sample_count" value="{spp}"/></sampler>'
             f'<film type="hdrfilm">{_prop(draw, k, "integer", "width", 1, 64)}'
             f"{_prop(draw, k, 'integer', 'height', 1, 64)}"
-            f'<rfilter type="{draw(st.sampled_from(["gaussian", "box", "tent", "lanczos"]))}"/></film></sensor>'
+            f'<rfilter type="{_one(draw, "gaussian", "box", "tent", "lanczos")}"/>'
+            "</film></sensor>"
         )
         parts.append(sensor)
     if draw(st.booleans()):
@@ -860,7 +976,8 @@ def mitsuba_cases(draw) -> Case:
             st.sampled_from(["path", "direct", "depth", "aov", "volpath", "ao", "bdpt"])
         )
         parts.append(
-            f'<integrator type="{kind}">{_prop(draw, k, "integer", "max_depth", -1, 8)}</integrator>'
+            f'<integrator type="{kind}">'
+            f"{_prop(draw, k, 'integer', 'max_depth', -1, 8)}</integrator>"
         )
     for _ in range(draw(st.integers(0, 2))):
         parts.append(_xml_bsdf(draw, k, files, ids, top=True))
@@ -889,9 +1006,12 @@ def mitsuba_cases(draw) -> Case:
         parts.append(_xml_include(draw, k, files))
     if k.structure and len(ids) >= 2 and draw(st.booleans()):
         # A reference cycle between two twosided BSDFs.
-        parts.append('<bsdf type="twosided" id="ca"><ref id="cb"/></bsdf><bsdf type="twosided" id="cb"><ref id="ca"/></bsdf>'
-                     '<shape type="sphere"><ref id="ca"/></shape>')  # fmt: skip
-    if k.structure:
+        parts.append(
+            '<bsdf type="twosided" id="ca"><ref id="cb"/></bsdf>'
+            '<bsdf type="twosided" id="cb"><ref id="ca"/></bsdf>'
+            '<shape type="sphere"><ref id="ca"/></shape>'
+        )
+    if k.structure and draw(st.integers(0, 3)) == 0:
         parts = draw(st.permutations(parts))
     version = draw(
         st.sampled_from(

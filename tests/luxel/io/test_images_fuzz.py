@@ -2,9 +2,9 @@
 raise one LuxelError, within the sandbox's memory and time limits, on hostile PNG,
 Radiance HDR, OpenEXR, JPEG, TGA and BMP files (input classes: ``luxel_fuzz.images``)."""
 
+import pytest
 from hypothesis import given
-
-from luxel_fuzz import check, fuzz_settings
+from luxel_fuzz import check, check_known, fuzz_settings, known_cases
 from luxel_fuzz.images import image_cases
 
 
@@ -36,3 +36,8 @@ def test_jpeg_tga_bmp(case):
 @given(case=image_cases(("png", "jpg"), reader="decode"))
 def test_decode_image_bytes(case):
     check(case)
+
+
+@pytest.mark.parametrize("case", known_cases("png", "jpg", "hdr", "exr", "tga", "bmp"))
+def test_known_faults(case):
+    check_known(case)

@@ -3,7 +3,6 @@ sandbox's memory and time limits, on hostile OBJ (+MTL), PLY and glTF / GLB file
 (input classes: ``luxel_fuzz.meshes``)."""
 
 from hypothesis import given
-
 from luxel_fuzz import check, fuzz_settings
 from luxel_fuzz.meshes import mesh_cases
 

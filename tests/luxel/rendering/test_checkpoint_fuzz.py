@@ -2,9 +2,9 @@
 the sandbox's memory and time limits, on hostile ``.npz`` files (input classes:
 ``luxel_fuzz.checkpoints``)."""
 
+import pytest
 from hypothesis import given
-
-from luxel_fuzz import check, fuzz_settings
+from luxel_fuzz import check, check_known, fuzz_settings, known_cases
 from luxel_fuzz.checkpoints import checkpoint_cases
 
 
@@ -12,3 +12,8 @@ from luxel_fuzz.checkpoints import checkpoint_cases
 @given(case=checkpoint_cases())
 def test_checkpoint(case):
     check(case)
+
+
+@pytest.mark.parametrize("case", known_cases("checkpoint"))
+def test_known_faults(case):
+    check_known(case)

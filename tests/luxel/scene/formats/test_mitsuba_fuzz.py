@@ -1,10 +1,10 @@
-"""Fuzzing ``luxel.load`` on Mitsuba 3 XML scenes: it returns a scene or raises one LuxelError,
-within the sandbox's memory and time limits, on hostile scene files and the files they
-name (input classes: ``luxel_fuzz.scenes``)."""
+"""Fuzzing ``luxel.load`` on Mitsuba 3 XML scenes: it returns a scene or raises one
+LuxelError, within the sandbox's memory and time limits, on hostile scene files and the
+files they name (input classes: ``luxel_fuzz.scenes``)."""
 
+import pytest
 from hypothesis import given
-
-from luxel_fuzz import check, fuzz_settings
+from luxel_fuzz import check, check_known, fuzz_settings, known_cases
 from luxel_fuzz.scenes import mitsuba_cases
 
 
@@ -12,3 +12,8 @@ from luxel_fuzz.scenes import mitsuba_cases
 @given(case=mitsuba_cases())
 def test_mitsuba(case):
     check(case)
+
+
+@pytest.mark.parametrize("case", known_cases("mitsuba"))
+def test_known_faults(case):
+    check_known(case)

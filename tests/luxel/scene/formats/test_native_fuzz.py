@@ -1,10 +1,10 @@
-"""Fuzzing ``luxel.load`` on luxel's TOML scenes: it returns a scene or raises one LuxelError,
-within the sandbox's memory and time limits, on hostile scene files and the files they
-name (input classes: ``luxel_fuzz.scenes``)."""
+"""Fuzzing ``luxel.load`` on luxel's TOML scenes: it returns a scene or raises one
+LuxelError, within the sandbox's memory and time limits, on hostile scene files and the
+files they name (input classes: ``luxel_fuzz.scenes``)."""
 
+import pytest
 from hypothesis import given
-
-from luxel_fuzz import check, fuzz_settings
+from luxel_fuzz import check, check_known, fuzz_settings, known_cases
 from luxel_fuzz.scenes import toml_cases
 
 
@@ -12,3 +12,8 @@ from luxel_fuzz.scenes import toml_cases
 @given(case=toml_cases())
 def test_toml_scene(case):
     check(case)
+
+
+@pytest.mark.parametrize("case", known_cases("toml"))
+def test_known_faults(case):
+    check_known(case)

@@ -2,9 +2,9 @@
 within the sandbox's memory and time limits, on hostile scene files and the files they
 name (input classes: ``luxel_fuzz.scenes``)."""
 
+import pytest
 from hypothesis import given
-
-from luxel_fuzz import check, fuzz_settings
+from luxel_fuzz import check, check_known, fuzz_settings, known_cases
 from luxel_fuzz.scenes import pbrt_cases
 
 
@@ -12,3 +12,8 @@ from luxel_fuzz.scenes import pbrt_cases
 @given(case=pbrt_cases())
 def test_pbrt(case):
     check(case)
+
+
+@pytest.mark.parametrize("case", known_cases("pbrt"))
+def test_known_faults(case):
+    check_known(case)
