@@ -202,7 +202,12 @@ def _image(ext: str, data: bytes, reader: str = "image") -> Case:
 
 _IMAGES = "io/images.py"
 _CKPT = "rendering/checkpoint.py"
-_NATIVE = ("scene/formats/native.py", "lights/validation.py", "materials/validation.py")
+_NATIVE = (
+    "scene/formats/native.py",
+    "lights/validation.py",
+    "materials/validation.py",
+    "textures/procedural.py",
+)
 
 #: Faults found in readers owned elsewhere, reported, not yet fixed.
 KNOWN: list[Known] = [
@@ -349,6 +354,34 @@ KNOWN: list[Known] = [
         (
             _scene(f"[camera]\nlens_radius = {_BIG}\n" + _DIFFUSE),
             _scene(f'[[lights]]\ntype = "point"\nposition = [{_BIG}, 0, 0]\n'),
+            _scene(
+                f'[materials.a]\ntype = "diffuse"\nreflectance = {{ checkerboard = '
+                f"[[1, 1, 1], [{_BIG}, 0, 0]] }}\n"
+                '[[shapes]]\ntype = "cube"\nmaterial = "a"\n'
+            ),
+        ),
+    ),
+    Known(
+        ("toml",),
+        "exception",
+        "OSError",
+        ("scene/formats/native.py",),
+        "a file name of 300 characters: ENAMETOOLONG from os.stat",
+        (_scene('[[lights]]\ntype = "envmap"\nfile = "' + "x" * 300 + '.png"\n'),),
+    ),
+    Known(
+        ("toml",),
+        "warning",
+        "RuntimeWarning",
+        (),
+        "a transform that scales by 1e-245 (or 1e300): numpy's overflow warnings while "
+        "it is inverted",
+        (
+            _scene(
+                _DIFFUSE.replace("[materials.a]", "[materials.m]")
+                + '[[shapes]]\ntype = "rectangle"\nmaterial = "m"\n'
+                "transform = { scale = [1.0, 1.0, 1e-245] }\n"
+            ),
         ),
     ),
     Known(
@@ -447,6 +480,22 @@ KNOWN: list[Known] = [
         ),
     ),
     # ---- Mitsuba (luxel/scene/formats/mitsuba.py) ----
+    Known(
+        ("mitsuba",),
+        "warning",
+        "RuntimeWarning",
+        (),
+        "transforms of 1e200 (a scale, a lookat origin): numpy's overflow warnings in "
+        "det and dot",
+        (
+            _scene(
+                '<scene version="3.0.0"><shape type="rectangle">'
+                '<transform name="to_world"><scale value="1e200"/></transform>'
+                '<bsdf type="diffuse"/></shape></scene>',
+                "xml",
+            ),
+        ),
+    ),
     Known(
         ("mitsuba",),
         "exception",

@@ -257,6 +257,12 @@ class Sandbox:
             if self.proc.poll() is None:
                 self.proc.kill()
             self.proc.wait()
+            for pipe in (self.proc.stdin, self.proc.stdout):
+                if pipe is not None:
+                    try:
+                        pipe.close()
+                    except BrokenPipeError:  # the child died with our request unread
+                        pass
             self.proc = None
         if self.stderr is not None:
             self.stderr.close()

@@ -191,7 +191,9 @@ def load_mesh(path: str | PathLike[str]) -> list[MeshData]:
     except LuxelError as e:
         raise LuxelError(e.problem, file=e.file or p, element=e.element) from None
     except Exception as e:  # a parser failing on garbage is a bad file, not a luxel bug
-        raise LuxelError(f"cannot parse mesh ({type(e).__name__}: {e})", file=p) from e
+        text = " ".join(str(e).split())  # one line, however the exception words it
+        text = text if len(text) <= 200 else text[:197] + "..."
+        raise LuxelError(f"cannot parse mesh ({type(e).__name__}: {text})", file=p) from e
     if not meshes:
         raise LuxelError("file contains no triangles", file=p)
     vertices = sum(m.positions.shape[0] for m in meshes)
