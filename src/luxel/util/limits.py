@@ -22,6 +22,9 @@ __all__ = [
     "MAX_SCENE_TRIANGLES",
     "MAX_NESTING",
     "MAX_INCLUDES",
+    "MAX_MESH_VERTICES",
+    "MAX_MESH_TRIANGLES",
+    "MAX_MESH_TEXELS",
     "check_image_size",
     "integer",
 ]
@@ -52,6 +55,18 @@ MAX_NESTING = 64
 #: of seven Includes each would otherwise read 7^8 = 5.8 million files.
 MAX_INCLUDES = 1 << 16
 
+#: Most vertices one mesh file may give (all its parts and instances together): 2^28,
+#: 6 GiB of float64 positions; counts a file declares (a PLY element, a glTF accessor)
+#: are checked against this and against the bytes present before anything is read.
+MAX_MESH_VERTICES = 1 << 28
+#: Most triangles one mesh file may give (all its parts and instances together): 2^28.
+#: The BVH numbers its primitives and nodes (up to twice the primitives) with 32-bit
+#: integers, so this stays a factor of 4 below their overflow.
+MAX_MESH_TRIANGLES = 1 << 28
+#: Most texels the textures of one mesh file may hold once its materials' colour
+#: factors are applied (glTF multiplies a texture by each material's factor, so every
+#: factor makes a copy): 2^28, 3 GiB of float32 RGB.
+MAX_MESH_TEXELS = 1 << 28
 
 def check_image_size(
     width: int, height: int, *, file: object = None, element: str | None = None
