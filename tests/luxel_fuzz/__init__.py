@@ -22,7 +22,7 @@ import os
 
 from hypothesis import HealthCheck, settings
 
-from luxel_fuzz.known import KNOWN, known
+from luxel_fuzz.known import FOUND, KNOWN, known
 from luxel_fuzz.sandbox import Case, Outcome, Sandbox, sandbox
 
 __all__ = ["PROFILE", "check", "check_known", "fuzz_settings", "known_cases"]
@@ -72,19 +72,25 @@ KNOWN_TIME_LIMIT = 3.0
 
 
 def known_cases(*labels: str) -> list:
-    """The reproducers of the known faults (:data:`luxel_fuzz.known.KNOWN`) in input
-    classes ``labels``, as pytest parameters marked ``xfail(strict=True)``: each passes
-    as xfail while its fault stands, and fails as XPASS once it is fixed."""
+    """The reproducers of the faults found in input classes ``labels``, as pytest
+    parameters: those fixed (:data:`luxel_fuzz.known.FOUND`) plain, so that they stay
+    fixed; those pending (:data:`luxel_fuzz.known.KNOWN`) marked ``xfail(strict=True)``,
+    failing as XPASS once fixed."""
     import pytest
 
     params = []
-    for entry in KNOWN:
-        if not set(entry.labels) & set(labels):
-            continue
-        for i, case in enumerate(entry.cases):
-            name = f"{case.label}-{entry.outcome}-{entry.type or 'none'}-{i}"
-            mark = pytest.mark.xfail(strict=True, reason=entry.reason)
-            params.append(pytest.param(case, id=name, marks=mark))
+    for entries, pending in ((FOUND, False), (KNOWN, True)):
+        for entry in entries:
+            if not set(entry.labels) & set(labels):
+                continue
+            for i, case in enumerate(entry.cases):
+                name = f"{case.label}-{entry.outcome}-{entry.type or 'none'}-{i}"
+                marks = (
+                    [pytest.mark.xfail(strict=True, reason=entry.reason)]
+                    if pending
+                    else []
+                )
+                params.append(pytest.param(case, id=name, marks=marks))
     return params
 
 

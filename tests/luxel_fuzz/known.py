@@ -1,18 +1,21 @@
-"""Faults the fuzz suite found in readers whose fixes are pending, and how the suite runs
-meanwhile.
+"""Faults the fuzz suite found, with minimal reproducers: fixed ones kept as regression
+tests, pending ones tolerated while their fix is under way.
 
 Each :class:`Known` entry names a fault by the case's label (``png``, ``checkpoint``,
 ``toml``, ...), the outcome, the exception (or warning) type and the luxel module it
-comes from, and carries minimal reproducers. The fuzz test file of that reader runs
-every reproducer as an ``xfail(strict=True)`` test (``test_known_faults``), which fails,
-as XPASS, the day the fault is fixed: then delete the entry. While an entry is here,
-:func:`luxel_fuzz.check` counts an input that hits it as known instead of failing, so
-the fuzz tests keep running every other input and input class. ``benchmarks/fuzz.py``
-reports them all. ``docs/robustness.md`` lists them with what the long run found.
+came from, and carries minimal reproducers. :data:`FOUND` holds the faults found and
+fixed: the fuzz test file of each reader runs their reproducers as ordinary tests
+(``test_found_faults_stay_fixed``). :data:`KNOWN` holds faults found and not yet fixed:
+their reproducers run as ``xfail(strict=True)`` tests, which fail, as XPASS, the day the
+fault is fixed (then the entry moves to :data:`FOUND`), and meanwhile
+:func:`luxel_fuzz.check` counts an input that hits one as known instead of failing, so
+the fuzz tests keep running every other input. ``docs/robustness.md`` lists what the
+long runs found.
 
-:data:`SLOW` lists input classes whose known fault costs a whole time limit per input
-(a hang, or memory grown until the cap): the CI profile does not generate them, the long
-run does (``LUXEL_FUZZ_PROFILE=long``, or ``LUXEL_FUZZ_ALL=1`` for the tests).
+:data:`SLOW` lists input classes that hung a reader before their fix (include fan-out,
+instancing trees): each input costs up to a second even now, so the CI profile does not
+generate them and the long run does (``LUXEL_FUZZ_PROFILE=long``, or
+``LUXEL_FUZZ_ALL=1`` for the tests).
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ import numpy as np
 from luxel_fuzz.common import png_chunk
 from luxel_fuzz.sandbox import Case, Link, Outcome
 
-__all__ = ["KNOWN", "SLOW", "Known", "enabled", "known"]
+__all__ = ["FOUND", "KNOWN", "SLOW", "Known", "enabled", "known"]
 
 
 @dataclass(frozen=True)
@@ -209,8 +212,9 @@ _NATIVE = (
     "textures/procedural.py",
 )
 
-#: Faults found in readers owned elsewhere, reported, not yet fixed.
-KNOWN: list[Known] = [
+#: Faults the fuzz suite's long runs found in the readers (issue 15), all fixed since:
+#: their reproducers run as ordinary tests, so that none comes back.
+FOUND: list[Known] = [
     # ---- images (luxel/io/images.py) ----
     Known(
         ("png", "jpg"),
@@ -548,7 +552,11 @@ KNOWN: list[Known] = [
     ),
 ]
 
-#: Input classes that hang a reader for the whole time limit (see the module docstring).
+#: Faults found and not fixed yet: an input that hits one counts as known (module
+#: docstring) and its reproducers run as xfail(strict=True) tests. None at present.
+KNOWN: list[Known] = []
+
+#: Input classes that hung a reader for the whole time limit (see the module docstring).
 SLOW: set[str] = {
     "pbrt-include-fanout",
     "pbrt-object-tree",

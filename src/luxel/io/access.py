@@ -24,16 +24,20 @@ or tasks keep their own.
 
 from __future__ import annotations
 
+import errno
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, TypeVar
 
 from luxel.errors import LuxelError
 
-__all__ = ["Reads", "admit", "reading", "resolved"]
+T = TypeVar("T")
+
+__all__ = ["Reads", "admit", "once", "reading", "resolved"]
 
 
 @dataclass
@@ -42,6 +46,8 @@ class Reads:
 
     confine: Path | None = None
     paths: list[Path] = field(default_factory=list)
+    #: What :func:`once` made in this block, by key.
+    made: dict[Any, Any] = field(default_factory=dict)
 
 
 _current: ContextVar[Reads | None] = ContextVar("luxel_reads", default=None)
@@ -59,18 +65,39 @@ def resolved(
     element: str | None = None,
     file: str | os.PathLike[str] | None = None,
 ) -> Path:
-    """``Path(path).resolve()``, or a one-line LuxelError for a name no file can have (a
-    NUL byte) or a loop of symbolic links, naming who asked for it."""
+    """``Path(path).resolve()``, or a one-line LuxelError for a name no file can have
+    (a NUL byte, a name too long for the system) or a loop of symbolic links, naming who
+    asked for it. A name that is merely missing resolves: the caller says "not found"."""
     try:
-        return Path(path).resolve()
-    except (ValueError, RuntimeError, OSError) as err:
+        p = Path(path).resolve()
+        os.stat(p)  # a name the system cannot look up fails here, not in exists()
+        return p
+    except (FileNotFoundError, NotADirectoryError):
+        return p
+    except ValueError:
+        problem = "a file name with a NUL byte"
+    except RuntimeError:  # Python 3.11's resolve() on a loop
+        problem = "a loop of symbolic links"
+    except OSError as err:
         problem = (
             "a loop of symbolic links"
-            if not isinstance(err, ValueError)
-            else ("a file name with a NUL byte")
+            if err.errno == errno.ELOOP
+            else f"a file name the system cannot look up ({err.strerror})"
         )
-        raise LuxelError(f"{problem}: {os.fspath(path)!r}", file=file,
-                         element=element) from None  # fmt: skip
+    shown = os.fspath(path)
+    shown = shown if len(shown) <= 80 else f"{shown[:60]}... ({len(shown)} characters)"
+    raise LuxelError(f"{problem}: {shown!r}", file=file, element=element)
+
+
+def once(key: Any, make: Callable[[], T]) -> T:
+    """``make()``, made once per :func:`reading` block for each ``key`` (outside one,
+    every time): a scene whose 500 shapes name one mesh file reads and parses it once."""
+    reads = _current.get()
+    if reads is None:
+        return make()
+    if key not in reads.made:
+        reads.made[key] = make()
+    return reads.made[key]
 
 
 @contextmanager

@@ -52,8 +52,9 @@ MAX_SCENE_TRIANGLES = 1 << 28
 #: bound keeps them far from Python's recursion limit.
 MAX_NESTING = 64
 #: Most files a pbrt or Mitsuba scene may include in all, repeats counted: eight files
-#: of seven Includes each would otherwise read 7^8 = 5.8 million files.
-MAX_INCLUDES = 1 << 16
+#: of seven Includes each would otherwise read 7^8 = 5.8 million files. Large published
+#: scenes include hundreds; 4096 tiny includes read in about a second.
+MAX_INCLUDES = 1 << 12
 
 #: Most vertices one mesh file may give (all its parts and instances together): 2^28,
 #: 6 GiB of float64 positions; counts a file declares (a PLY element, a glTF accessor)
@@ -67,6 +68,7 @@ MAX_MESH_TRIANGLES = 1 << 28
 #: factors are applied (glTF multiplies a texture by each material's factor, so every
 #: factor makes a copy): 2^28, 3 GiB of float32 RGB.
 MAX_MESH_TEXELS = 1 << 28
+
 
 def check_image_size(
     width: int, height: int, *, file: object = None, element: str | None = None

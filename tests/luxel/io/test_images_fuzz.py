@@ -39,5 +39,5 @@ def test_decode_image_bytes(case):
 
 
 @pytest.mark.parametrize("case", known_cases("png", "jpg", "hdr", "exr", "tga", "bmp"))
-def test_known_faults(case):
+def test_found_faults_stay_fixed(case):
     check_known(case)

@@ -228,5 +228,5 @@ def test_include_fan_out_is_bounded(tmp_path, fmt):
     main = tmp_path / f"s.{fmt}"
     xml = '<scene version="3.0.0"><include filename="f0.xml"/></scene>'
     main.write_text(PBRT + 'Include "f0.pbrt"\n' if fmt == "pbrt" else xml)
-    with pytest.raises(LuxelError, match="more than 65536 includes in all"):
+    with pytest.raises(LuxelError, match="more than 4096 includes in all"):
         luxel.load(main)

@@ -95,7 +95,7 @@ import numpy as np
 from luxel.cameras import PerspectiveCamera
 from luxel.errors import LuxelError, warn
 from luxel.film.filters import BoxFilter, GaussianFilter, TentFilter
-from luxel.io.access import admit, resolved
+from luxel.io.access import admit, once, resolved
 from luxel.io.images import read_image
 from luxel.io.meshes import load_mesh
 from luxel.lights import ConstantEnvironment, ImageEnvironment, PointLight
@@ -1310,7 +1310,7 @@ class _Loader:
         # OBJ: Mitsuba flips v by default; undoing that flip below restores the file's.
         flip_tex = p.boolean("flip_tex_coords", kind == "obj") if kind == "obj" else False
         try:
-            parts = load_mesh(path)
+            parts = once(("mesh", path), lambda: load_mesh(path))
         except LuxelError as err:
             raise node.error(err.problem) from None
         offsets = np.cumsum([0] + [len(q.positions) for q in parts])

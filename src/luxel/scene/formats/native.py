@@ -24,7 +24,7 @@ from luxel.cameras import PerspectiveCamera
 from luxel.errors import LuxelError
 from luxel.film.filters import make_filter
 from luxel.integrators import INTEGRATORS
-from luxel.io.access import admit, resolved
+from luxel.io.access import admit, once, resolved
 from luxel.io.images import read_image
 from luxel.io.meshes import load_mesh
 from luxel.lights import LIGHTS, ImageEnvironment
@@ -451,7 +451,7 @@ def _shapes(
         )
     else:
         path = _resolve(base_dir, t.string("file"), t, "file")
-        for k, part in enumerate(load_mesh(path)):
+        for k, part in enumerate(once(("mesh", path), lambda: load_mesh(path))):
             mesh = TriangleMesh(
                 part.positions, part.indices, part.normals, part.uvs, part.tangents
             )

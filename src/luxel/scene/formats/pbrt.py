@@ -51,7 +51,7 @@ import numpy as np
 from luxel.cameras import PerspectiveCamera
 from luxel.errors import LuxelError, warn
 from luxel.film.filters import make_filter
-from luxel.io.access import admit, resolved
+from luxel.io.access import admit, once, resolved
 from luxel.io.images import read_image
 from luxel.io.meshes import load_mesh
 from luxel.lights import ConstantEnvironment, ImageEnvironment, PointLight
@@ -1562,7 +1562,8 @@ class _Loader:
             path = self._resolve(d, filename)
             if not path.exists():
                 raise self._error(d, f"file not found: {path}")
-            for k, part in enumerate(load_mesh(path)):
+            parts = once(("mesh", path), lambda: load_mesh(path))
+            for k, part in enumerate(parts):
                 mesh = TriangleMesh(part.positions, part.indices, part.normals, part.uvs)
                 shapes.append(
                     Shape(f"{name}/{k}", material or "", self._orient(mesh, m), **common)

@@ -15,5 +15,5 @@ def test_mitsuba(case):
 
 
 @pytest.mark.parametrize("case", known_cases("mitsuba"))
-def test_known_faults(case):
+def test_found_faults_stay_fixed(case):
     check_known(case)

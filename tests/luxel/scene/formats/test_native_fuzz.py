@@ -15,5 +15,5 @@ def test_toml_scene(case):
 
 
 @pytest.mark.parametrize("case", known_cases("toml"))
-def test_known_faults(case):
+def test_found_faults_stay_fixed(case):
     check_known(case)
