@@ -82,6 +82,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from luxel.errors import LuxelError
+from luxel.io.access import admit
 from luxel.io.images import decode_image, read_image
 from luxel.util.limits import MAX_MESH_TEXELS, MAX_MESH_TRIANGLES, MAX_MESH_VERTICES
 
@@ -181,6 +182,7 @@ def load_mesh(path: str | PathLike[str]) -> list[MeshData]:
     problem = _not_a_file(p)
     if problem:
         raise LuxelError(f"mesh {problem}", file=p)
+    admit(p)  # (a scene's reader admitted it already; a direct call within one, here)
     try:
         if ext == ".obj":
             meshes = _load_obj(p)
@@ -343,6 +345,7 @@ def _parse_mtl(
                 # Options ("-s 1 1 1 ...") come first; the file name is last.
                 tex = path.parent / args[-1]
                 if tex not in textures:
+                    admit(tex, file=path, element=f"line {number}: map_Kd")
                     textures[tex] = read_image(tex, srgb=True)
                 current.base_color_texture = textures[tex]
         except ValueError as e:
@@ -432,6 +435,7 @@ def _load_obj(path: Path) -> list[MeshData]:
                     libraries.add(lib)
                     problem = _not_a_file(lib)
                     if problem is None:
+                        admit(lib, file=path, element=f"line {number}: mtllib")
                         materials.update(_parse_mtl(lib, textures))
                     else:
                         logger.warning("%s: material library %s: %s", path, lib, problem)
@@ -1042,6 +1046,7 @@ class _GltfReader:
         problem = _not_a_file(file)
         if problem:
             raise LuxelError(f"referenced {problem}", file=file)
+        admit(file, file=self.path, element=element)
         return file.read_bytes()
 
     def buffer(self, i: object, where: str) -> bytes | memoryview:

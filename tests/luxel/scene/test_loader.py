@@ -230,3 +230,18 @@ def test_include_fan_out_is_bounded(tmp_path, fmt):
     main.write_text(PBRT + 'Include "f0.pbrt"\n' if fmt == "pbrt" else xml)
     with pytest.raises(LuxelError, match="more than 4096 includes in all"):
         luxel.load(main)
+
+
+def test_confine_covers_what_a_mesh_file_names(tmp_path):
+    # An OBJ inside the folder whose material library, or its texture, lies outside.
+    (tmp_path / "outside").mkdir()
+    (tmp_path / "outside" / "m.mtl").write_text("newmtl a\nKd 0.5 0.5 0.5\n")
+    path = _scenes(tmp_path, "tri.obj")["toml"]
+    (tmp_path / "scenes" / "tri.obj").write_text(
+        "mtllib ../outside/m.mtl\nusemtl a\n" + TRI
+    )
+    assert luxel.load(path).triangle_count() == 1
+    with pytest.raises(LuxelError) as e:
+        luxel.load(path, confine=tmp_path / "scenes")
+    assert "tri.obj: line 1: mtllib: reads" in str(e.value), e.value
+    assert "outside the folder the load is confined to" in str(e.value)
