@@ -597,7 +597,8 @@ def load_pbrt(path: str | Path) -> Scene:
         The file is missing, malformed, or uses a feature luxel does not support; the
         message names the file, the line and the directive.
     """
-    return _Loader(Path(path)).load()
+    with np.errstate(over="raise", divide="raise", invalid="raise"):  # _directive
+        return _Loader(Path(path)).load()
 
 
 class _Loader:
@@ -704,10 +705,9 @@ class _Loader:
             raise self._error(d, f"directive {d.name} is not supported")
         # Numbers within range can still multiply out of it (transform chains, huge
         # meshes) or make a matrix singular: one line naming the directive, not a
-        # warning and a NaN scene or a traceback.
+        # warning and a NaN scene or a traceback (load_pbrt makes numpy raise).
         try:
-            with np.errstate(over="raise", divide="raise", invalid="raise"):
-                handler(d)
+            handler(d)
         except FloatingPointError as err:
             raise self._error(d, f"numbers out of floating-point range ({err})") from None
         except np.linalg.LinAlgError:
