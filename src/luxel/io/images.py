@@ -90,6 +90,7 @@ __all__ = [
     "read_image",
     "read_image_stored",
     "decode_image",
+    "decode_image_stored",
     "decode_table",
     "decode_tables",
     "stored_to_linear",
@@ -244,6 +245,18 @@ def read_image_stored(
         raise LuxelError(f"cannot read image ({type(e).__name__}: {e})", file=p) from e
 
 
+def decode_image_stored(data: bytes, *, srgb: bool = True) -> tuple[NDArray[Any], str]:
+    """:func:`decode_image` at the precision the file stores its pixels in, as
+    :func:`read_image_stored` returns them (uint8 codes and their encoding for 8-bit
+    images): an image embedded in a glTF asset kept as it is stored."""
+    try:
+        return _read_raster(io.BytesIO(data), srgb)
+    except LuxelError as e:
+        raise LuxelError(f"cannot decode image ({e})") from None
+    except Exception as e:
+        raise LuxelError(f"cannot decode image ({type(e).__name__}: {e})") from e
+
+
 def decode_image(data: bytes, *, srgb: bool = True) -> NDArray[np.float32]:
     """Decode an in-memory PNG/JPEG/TGA/BMP (e.g. an image embedded in a .glb).
 
@@ -258,12 +271,7 @@ def decode_image(data: bytes, *, srgb: bool = True) -> NDArray[np.float32]:
     -------
     (H, W, 3) float32 linear RGB, row 0 = top.
     """
-    try:
-        return stored_to_linear(*_read_raster(io.BytesIO(data), srgb))
-    except LuxelError as e:
-        raise LuxelError(f"cannot decode image ({e})") from None
-    except Exception as e:
-        raise LuxelError(f"cannot decode image ({type(e).__name__}: {e})") from e
+    return stored_to_linear(*decode_image_stored(data, srgb=srgb))
 
 
 def _read_raster(f: BinaryIO, srgb: bool) -> tuple[NDArray[Any], str]:

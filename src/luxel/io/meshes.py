@@ -76,6 +76,7 @@ import struct
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
+from typing import Any
 from urllib.parse import unquote, unquote_to_bytes, urlsplit
 
 import numpy as np
@@ -83,7 +84,7 @@ from numpy.typing import NDArray
 
 from luxel.errors import LuxelError
 from luxel.io.access import admit
-from luxel.io.images import decode_image, read_image
+from luxel.io.images import decode_image_stored, read_image_stored, stored_to_linear
 from luxel.util.limits import MAX_MESH_TEXELS, MAX_MESH_TRIANGLES, MAX_MESH_VERTICES
 
 __all__ = ["MeshData", "MeshMaterial", "MESH_EXTENSIONS", "load_mesh"]
@@ -106,9 +107,15 @@ class MeshMaterial:
     name : str
     base_color : (3,) tuple of float
         Linear RGB albedo (OBJ ``Kd``, glTF ``baseColorFactor``).
-    base_color_texture : (H, W, 3) float32 or None
-        Linear RGB texels, row 0 = top. For glTF the factor is already multiplied in (the
-        specification multiplies them), so the texture *replaces* ``base_color``.
+    base_color_texels : (H, W, 3) uint8 or float32, or None
+        The base colour texture at the precision the file stores it (row 0 = top):
+        uint8 codes of ``base_color_encoding`` (``"srgb8"``) for an 8-bit image, else
+        linear float32. For glTF the factor is already multiplied in (the specification
+        multiplies them; a factor other than 1 makes linear float32 texels), so the
+        texture *replaces* ``base_color``. ``base_color_texture`` gives it as linear
+        float32.
+    base_color_encoding : str
+        ``"float32"``, ``"srgb8"`` or ``"linear8"`` (``luxel.io.images.ENCODINGS``).
     emission : (3,) tuple of float
         Emitted radiance (OBJ ``Ke``, glTF ``emissiveFactor`` x strength).
     normal_texture : (H, W, 3) float32 or None
@@ -120,10 +127,19 @@ class MeshMaterial:
 
     name: str
     base_color: tuple[float, float, float] = DEFAULT_BASE_COLOR
-    base_color_texture: NDArray[np.float32] | None = None
+    base_color_texels: NDArray[Any] | None = None
+    base_color_encoding: str = "float32"
     emission: tuple[float, float, float] = (0.0, 0.0, 0.0)
     normal_texture: NDArray[np.float32] | None = None
     normal_scale: float = 1.0
+
+    @property
+    def base_color_texture(self) -> NDArray[np.float32] | None:
+        """The base colour texture as linear float32 RGB (a decoded copy for 8-bit
+        codes), or None."""
+        if self.base_color_texels is None:
+            return None
+        return stored_to_linear(self.base_color_texels, self.base_color_encoding)
 
 
 @dataclass(eq=False)
@@ -346,8 +362,8 @@ def _parse_mtl(
                 tex = path.parent / args[-1]
                 if tex not in textures:
                     admit(tex, file=path, element=f"line {number}: map_Kd")
-                    textures[tex] = read_image(tex, srgb=True)
-                current.base_color_texture = textures[tex]
+                    textures[tex] = read_image_stored(tex, srgb=True)
+                current.base_color_texels, current.base_color_encoding = textures[tex]
         except ValueError as e:
             raise LuxelError(
                 f"bad '{key}' statement ({e})", file=path, element=f"line {number}"
@@ -972,8 +988,9 @@ class _GltfReader:
         self.path, self.doc, self.glb_bin = path, doc, glb_bin
         self._buffers: dict[int, bytes | memoryview] = {}
         self._accessors: dict[int, NDArray] = {}
-        self._decoded: dict[tuple[int, bool], NDArray[np.float32]] = {}
-        self._images: dict[tuple[int, tuple[float, ...], bool], NDArray[np.float32]] = {}
+        self._decoded: dict[tuple[int, bool], tuple[NDArray[Any], str]] = {}
+        self._images: dict[tuple[int, tuple[float, ...], bool], tuple[NDArray[Any], str]]
+        self._images = {}
         self._texels = 0  # held by the factor-scaled copies in self._images
 
     def _array(self, key: str) -> list:
@@ -1163,7 +1180,9 @@ class _GltfReader:
 
     def image(
         self, tex_index: object, factor: tuple[float, ...], srgb: bool, where: str
-    ) -> NDArray[np.float32]:
+    ) -> tuple[NDArray[Any], str]:
+        """A texture's texels and their encoding: as the image stores them (8-bit
+        codes), or linear float32 once scaled by a ``factor`` other than 1."""
         texture = self._item("textures", tex_index, where)
         element = f"textures[{tex_index}]"
         source = texture.get("source")
@@ -1178,10 +1197,11 @@ class _GltfReader:
                 else self._uri(img.get("uri"), f"images[{source}]")
             )
             # Base colour textures are sRGB (spec 3.9.2), normal textures plain data.
-            self._decoded[(source, srgb)] = decode_image(raw, srgb=srgb)
+            # Kept as stored (8-bit codes) until a factor makes floats of them.
+            self._decoded[(source, srgb)] = decode_image_stored(raw, srgb=srgb)
         key = (source, factor, srgb)
         if key not in self._images:
-            texels = self._decoded[(source, srgb)]
+            texels, encoding = self._decoded[(source, srgb)]
             if factor != (1.0, 1.0, 1.0):
                 self._texels += texels.shape[0] * texels.shape[1]
                 if self._texels > MAX_MESH_TEXELS:
@@ -1191,8 +1211,10 @@ class _GltfReader:
                         "MAX_MESH_TEXELS)",
                         element=element,
                     )
-                texels = (texels * np.asarray(factor, np.float32)).astype(np.float32)
-            self._images[key] = texels
+                linear = stored_to_linear(texels, encoding)
+                texels = (linear * np.asarray(factor, np.float32)).astype(np.float32)
+                encoding = "float32"
+            self._images[key] = (texels, encoding)
         return self._images[key]
 
     # ---- materials ----
@@ -1226,7 +1248,7 @@ class _GltfReader:
                 "finite and not negative",
                 element=element,
             )
-        texture = None
+        texture: tuple[NDArray[Any] | None, str] = (None, "float32")
         if "baseColorTexture" in pbr:
             info = _object(pbr["baseColorTexture"], f"{element}.baseColorTexture")
             texture = self.image(info.get("index"), factor, True,
@@ -1234,15 +1256,17 @@ class _GltfReader:
         normal_texture, normal_scale = None, 1.0
         if "normalTexture" in m:
             info = _object(m["normalTexture"], f"{element}.normalTexture")
-            plain = self.image(info.get("index"), (1.0, 1.0, 1.0), False,
-                               f"{element}.normalTexture")  # fmt: skip
+            stored = self.image(info.get("index"), (1.0, 1.0, 1.0), False,
+                                f"{element}.normalTexture")  # fmt: skip
+            plain = stored_to_linear(*stored)
             normal_texture = (2.0 * plain - 1.0).astype(np.float32)
             (normal_scale,) = _numbers([info.get("scale", 1.0)], (1,), "scale",
                                        f"{element}.normalTexture")  # fmt: skip
         return MeshMaterial(
             name=_name(m.get("name")) or f"material{i}",
             base_color=(factor[0], factor[1], factor[2]),
-            base_color_texture=texture,
+            base_color_texels=texture[0],
+            base_color_encoding=texture[1],
             emission=(emission[0], emission[1], emission[2]),
             normal_texture=normal_texture,
             normal_scale=normal_scale,

@@ -672,13 +672,44 @@ def test_obj_libraries_and_textures_are_read_once(tmp_path, monkeypatch):
     verts = "v 0 0 0\nv 1 0 0\nv 0 1 0\n"
     (tmp_path / "m.obj").write_text("mtllib a.mtl\n" * 1000 + verts + faces)
     calls = []
-    real = meshes.read_image
+    real = meshes.read_image_stored
     monkeypatch.setattr(
-        meshes, "read_image", lambda *a, **k: calls.append(a) or real(*a, **k)
+        meshes, "read_image_stored", lambda *a, **k: calls.append(a) or real(*a, **k)
     )
     a, b = load_mesh(tmp_path / "m.obj")
     assert len(calls) == 1
-    assert a.material.base_color_texture is b.material.base_color_texture
+    assert a.material.base_color_texels is b.material.base_color_texels
+    # Kept as the 8-bit file stores it: uint8 sRGB codes, linear on demand.
+    assert a.material.base_color_texels.dtype == np.uint8
+    assert a.material.base_color_encoding == "srgb8"
+    np.testing.assert_array_equal(a.material.base_color_texture, np.ones((1, 1, 3)))
+
+
+def test_gltf_base_colour_textures_keep_their_8_bit_codes(tmp_path):
+    from luxel.io.images import read_image
+
+    rng = np.random.default_rng(3)
+    codes = rng.integers(0, 256, (4, 6, 3), dtype=np.uint8)
+    PILImage.fromarray(codes).save(tmp_path / "c.png")
+    doc = _gltf_triangle()
+    doc["images"] = [{"uri": "c.png"}]
+    doc["textures"] = [{"source": 0}]
+    doc["materials"] = [
+        {"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}},
+        {"pbrMetallicRoughness": {"baseColorTexture": {"index": 0},
+                                  "baseColorFactor": [0.5, 1, 1, 1]}},
+    ]  # fmt: skip
+    prim = doc["meshes"][0]["primitives"][0]
+    doc["meshes"][0]["primitives"] = [{**prim, "material": 0}, {**prim, "material": 1}]
+    plain, scaled = _load_doc(tmp_path, doc)
+    assert plain.material.base_color_encoding == "srgb8"
+    np.testing.assert_array_equal(plain.material.base_color_texels, codes)
+    linear = read_image(tmp_path / "c.png")
+    np.testing.assert_array_equal(plain.material.base_color_texture, linear)
+    # A factor makes floats of them, as glTF multiplies it in.
+    assert scaled.material.base_color_encoding == "float32"
+    np.testing.assert_allclose(scaled.material.base_color_texture,
+                               linear * np.float32([0.5, 1, 1]), rtol=1e-6)  # fmt: skip
 
 
 def test_gltf_singular_node_transform_keeps_normals_finite(tmp_path):

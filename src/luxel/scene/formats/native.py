@@ -464,9 +464,12 @@ def _shapes(
                     tex = None
                     if (
                         part.material is not None
-                        and part.material.base_color_texture is not None
+                        and part.material.base_color_texels is not None
                     ):
-                        tex = ImageTexture(part.material.base_color_texture)
+                        tex = ImageTexture(  # as stored: 8-bit codes stay 8-bit
+                            part.material.base_color_texels,
+                            encoding=part.material.base_color_encoding,  # type: ignore[arg-type]
+                        )
                     bump = None
                     if part.material is not None and (
                         part.material.normal_texture is not None
