@@ -46,6 +46,7 @@ class Reads:
 
     confine: Path | None = None
     paths: list[Path] = field(default_factory=list)
+    seen: set[Path] = field(default_factory=set)
     #: What :func:`once` made in this block, by key.
     made: dict[Any, Any] = field(default_factory=dict)
 
@@ -154,6 +155,7 @@ def admit(
             file=file if file is not None else p,
             element=element,
         )
-    if where not in reads.paths:
+    if where not in reads.seen:  # a set beside the list: scenes name thousands of files
+        reads.seen.add(where)
         reads.paths.append(where)
     return p
