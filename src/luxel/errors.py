@@ -8,7 +8,7 @@ from __future__ import annotations
 import warnings
 from os import PathLike
 
-__all__ = ["LuxelError", "LuxelWarning", "warn"]
+__all__ = ["LuxelError", "LuxelWarning", "shorten", "warn"]
 
 
 class LuxelError(Exception):
@@ -68,9 +68,17 @@ def _clean(text: str) -> str:
         text = "".join(
             c if not (ord(c) < 32 or 127 <= ord(c) < 160) else repr(c)[1:-1] for c in text
         )
-    if len(text) > _MAX_PART:
-        text = f"{text[: _MAX_PART - 40]}... ({len(text)} characters)"
-    return text
+    return shorten(text, _MAX_PART, keep=_MAX_PART - 40)
+
+
+def shorten(text: str, limit: int = 24, *, keep: int | None = None,
+            unit: str = "characters") -> str:  # fmt: skip
+    """``text``, or its first ``keep`` characters (default ``limit - 4``) and its length
+    when it is longer than ``limit``: a value quoted from a file (a 400-digit number, a
+    300-character name) shown without flooding the message."""
+    if len(text) <= limit:
+        return text
+    return f"{text[: limit - 4 if keep is None else keep]}... ({len(text)} {unit})"
 
 
 def _line(file: object, element: object, problem: str) -> str:

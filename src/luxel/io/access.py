@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
 
-from luxel.errors import LuxelError
+from luxel.errors import LuxelError, shorten
 
 T = TypeVar("T")
 
@@ -85,8 +85,7 @@ def resolved(
             if err.errno == errno.ELOOP
             else f"a file name the system cannot look up ({err.strerror})"
         )
-    shown = os.fspath(path)
-    shown = shown if len(shown) <= 80 else f"{shown[:60]}... ({len(shown)} characters)"
+    shown = shorten(os.fspath(path), 80, keep=60)
     raise LuxelError(f"{problem}: {shown!r}", file=file, element=element)
 
 

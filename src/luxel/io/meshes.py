@@ -82,7 +82,7 @@ from urllib.parse import unquote, unquote_to_bytes, urlsplit
 import numpy as np
 from numpy.typing import NDArray
 
-from luxel.errors import LuxelError
+from luxel.errors import LuxelError, shorten
 from luxel.io.access import admit
 from luxel.io.images import decode_image_stored, read_image_stored, stored_to_linear
 from luxel.util.limits import MAX_MESH_TEXELS, MAX_MESH_TRIANGLES, MAX_MESH_VERTICES
@@ -254,8 +254,7 @@ def _not_a_file(p: Path) -> str | None:
 
 def _shown(value: object) -> str:
     """``repr`` of a value read from a file, shortened (a 400-digit count)."""
-    text = repr(value)
-    return text if len(text) <= 24 else f"{text[:20]}... ({len(text)} characters)"
+    return shorten(repr(value))
 
 
 def _validate(m: MeshData, file: Path) -> None:

@@ -118,6 +118,9 @@ _ARRAYS = {
     "done": (np.int64, 0),
     "meta": (np.str_, 0),
 }
+#: What a film pixel of a checkpoint holds: sums (3 float64), weight (float64), bad
+#: samples (int64).
+_FILM_BYTES_PER_PIXEL = 40
 #: The metadata is a short JSON text: a fingerprint and a command line.
 _MAX_META_CHARS = 1 << 20
 
@@ -158,7 +161,7 @@ def _check_layout(headers: dict[str, Any], p: Path) -> None:
         )
     if headers["meta"][1].itemsize > 4 * _MAX_META_CHARS:
         raise LuxelError("corrupt checkpoint (metadata too long)", file=p)
-    check_memory(h * w * 40, f"the checkpoint's {w}x{h} film", file=p)
+    check_memory(h * w * _FILM_BYTES_PER_PIXEL, f"the checkpoint's {w}x{h} film", file=p)
 
 
 def _check_meta(meta: Any, p: Path) -> None:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import operator
 
-from luxel.errors import LuxelError
+from luxel.errors import LuxelError, shorten
 
 __all__ = [
     "MAX_SIDE",
@@ -111,9 +111,7 @@ def integer(
             f"{name} must be an integer, got {value!r}", file=file, element=element
         ) from None
     if not lo <= n <= hi:
-        shown = (
-            str(n) if len(str(n)) <= 24 else f"{str(n)[:20]}... ({len(str(n))} digits)"
-        )
+        shown = shorten(str(n), unit="digits")
         raise LuxelError(
             f"{name} must be in [{lo}, {hi}], got {shown}", file=file, element=element
         )

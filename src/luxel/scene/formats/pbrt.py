@@ -613,7 +613,7 @@ class _Loader:
         self.lights: list[Any] = []
         self.objects: dict[str, list[Shape]] = {}
         self.current_object: list[Shape] | None = None
-        self.camera: tuple[np.ndarray, _Params, Directive] | None = None
+        self.camera: tuple[np.ndarray, _Params, Directive] | None = None  # c2w, ...
         self.film = (1280, 720)
         self.filter = make_filter("gaussian", {"radius": 1.5, "sigma": 0.5})
         self.settings = RenderSettings(
@@ -926,14 +926,14 @@ class _Loader:
                 singular = True
         if singular:
             raise self._error(d, "the camera transform is singular (a zero scale?)")
-        self.camera = (ctm.copy(), self._params(d), d)
+        self.camera = (inverse.copy(), self._params(d), d)  # world from camera
         self.named_cs["camera"] = inverse
 
     def _camera(self) -> PerspectiveCamera:
         if self.camera is None:
-            ctm, params, d = np.eye(4), _Params([], "Camera", str(self.main)), None
+            c2w, params, d = np.eye(4), _Params([], "Camera", str(self.main)), None
         else:
-            ctm, params, d = self.camera
+            c2w, params, d = self.camera  # inverted (and checked) by _d_Camera
         fov = params.real("fov", 90.0)
         lens = params.real("lensradius", 0.0)
         focus = params.real("focaldistance", 1e6)
@@ -942,12 +942,6 @@ class _Loader:
                 params.get(name)
                 params.warn(f'"{name}" is not supported: the full frame is used')
         params.unused()
-        try:
-            c2w = np.linalg.inv(ctm)
-        except np.linalg.LinAlgError:
-            raise LuxelError(
-                "camera transform is singular", file=self.main, element=params.where
-            ) from None
         c2w[:3, 0] = -c2w[:3, 0]  # pbrt's image-right +x -> luxel's image-left +x
         if np.linalg.det(c2w[:3, :3]) < 0.0:
             params.warn(

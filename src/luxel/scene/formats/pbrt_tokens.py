@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from os import PathLike
 from typing import Literal
 
-from luxel.errors import LuxelError
+from luxel.errors import LuxelError, shorten
 
 __all__ = ["Token", "tokenize"]
 
@@ -47,10 +47,6 @@ class Token:
 #: pbrt-v4 reads numbers as 32-bit floats: anything larger is infinite there, and here
 #: would overflow the transforms' arithmetic.
 _FLOAT32_MAX = 3.4028234663852886e38
-
-
-def _short(text: str) -> str:
-    return text if len(text) <= 24 else f"{text[:20]}... ({len(text)} characters)"
 
 
 def tokenize(text: str, file: str | PathLike[str] | None = None) -> list[Token]:
@@ -111,7 +107,7 @@ def tokenize(text: str, file: str | PathLike[str] | None = None) -> list[Token]:
                 value = float(m.group())
                 if not abs(value) <= _FLOAT32_MAX:
                     raise LuxelError(
-                        f"number {_short(m.group())} is beyond pbrt-v4's 32-bit floats",
+                        f"number {shorten(m.group())} is beyond pbrt-v4's 32-bit floats",
                         file=file,
                         element=f"line {line}",
                     )
