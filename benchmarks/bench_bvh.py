@@ -1,6 +1,6 @@
 """Benchmark the BVH: build time, SAH cost, memory, and ray throughput on ~1M triangles.
 
-Run ``python benchmarks/bench_bvh.py [--level 8] [--rays 1048576] [--embree]``; it
+Run ``python benchmarks/bench_bvh.py [--level 8] [--rays 1048576] [--embree] [--box]``; it
 prints one line per figure. With ``--embree`` (``pip install "luxel[peers]"``) Embree 4,
 through ``embreex``, builds and traces the same mesh and rays in the same run, and each
 figure gets a ratio line (issue targets: rays >= 0.6x Embree's, build <= 1.5x).
@@ -44,7 +44,7 @@ import numba
 import numpy as np
 
 from luxel.accel.bvh import build_bvh, sah_cost, unpack_nodes
-from luxel.accel.geometry import build_geometry, primitive_bounds
+from luxel.accel.geometry import attach, build_geometry, primitive_bounds
 from luxel.accel.traverse import trace_any, trace_closest
 
 
@@ -127,7 +127,7 @@ def depth_of(node_count: np.ndarray, node_offset: np.ndarray) -> int:
 
 
 class Embree:
-    """Embree 4 through embreex: build, and closest-hit on ``threads`` Python threads."""
+    """Embree 4 through embreex: build, and queries on ``threads`` Python threads."""
 
     def __init__(self, triangles: np.ndarray, threads: int):
         from embreex import rtcore_scene
@@ -141,17 +141,34 @@ class Embree:
         self.scene.run(np.zeros((1, 3), np.float32), np.ones((1, 3), np.float32))
         self.build_time = time.perf_counter() - t0
 
-    def closest(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
-        """Primitive ids of the closest hits, -1 for misses."""
+    def _run(self, o: np.ndarray, d: np.ndarray, **kw) -> np.ndarray:
         o32 = np.ascontiguousarray(o, np.float32)
         d32 = np.ascontiguousarray(d, np.float32)
         parts = np.array_split(np.arange(o.shape[0]), self.threads)
 
         def run(idx):
-            return self.scene.run(o32[idx], d32[idx], output=1)["primID"]
+            out = self.scene.run(o32[idx], d32[idx], **kw)
+            return out["primID"] if isinstance(out, dict) else out
 
         with ThreadPoolExecutor(self.threads) as pool:
             return np.concatenate(list(pool.map(run, parts)))
+
+    def closest(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Primitive ids of the closest hits, -1 for misses."""
+        return self._run(o, d, output=1)
+
+    def occluded(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
+        return self._run(o, d, query="OCCLUDED")
+
+
+def cornell_box() -> np.ndarray:
+    """(36, 3, 3) triangles of the bundled Cornell box (the default scene)."""
+    import luxel
+    from luxel.scene.compile import compile_scene
+
+    data = compile_scene(luxel.load(None), accel="bvh")
+    p0 = data.tri_p0.astype(np.float64)
+    return np.stack([p0, p0 + data.tri_e1, p0 + data.tri_e2], axis=1)
 
 
 def main() -> None:
@@ -162,22 +179,30 @@ def main() -> None:
     ap.add_argument(
         "--embree", action="store_true", help="also build and trace with Embree 4"
     )
+    ap.add_argument(
+        "--box",
+        action="store_true",
+        help="the bundled Cornell box (36 triangles) instead of the icosphere: "
+        "incoherent rays from inside it",
+    )
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
 
-    pos = icosphere(args.level)
+    pos = cornell_box() if args.box else icosphere(args.level)
     n_tri = pos.shape[0]
     none = np.zeros(0)
     shape = np.zeros(n_tri, np.int32)
 
-    def geometry():
-        return build_geometry(pos, None, None, shape, none.reshape(0, 3), none, none)
+    def geometry(accel="bvh", n=n_tri):
+        return build_geometry(pos[:n], None, None, shape[:n], none.reshape(0, 3), none,
+                              none, accel=accel)  # fmt: skip
 
     # Warm the JIT on a small input, then time the real one.
-    build_geometry(pos[:5000], None, None, shape[:5000], none.reshape(0, 3), none, none)
+    geometry(n=min(n_tri, 5000))
     t_geom, geom = best_of(geometry)
     lo, hi = primitive_bounds(geom)
     t_bvh, bvh = best_of(lambda: build_bvh(lo, hi))
+    t_attach, with_embree = best_of(lambda: attach(geom, "embree"))
 
     nodes = unpack_nodes(geom.node_data, geom.prims)
     leaf = nodes.node_count > 0
@@ -186,19 +211,20 @@ def main() -> None:
     tri_bytes = geom.tri_p0.nbytes + geom.tri_e1.nbytes + geom.tri_e2.nbytes
     all_bytes = sum(
         a.nbytes for name, a in geom._asdict().items()
-        if isinstance(a, np.ndarray) and name != "node_idata"
+        if isinstance(a, np.ndarray) and not name.endswith("node_idata")
     )  # fmt: skip
     print(f"threads                 {numba.get_num_threads()}")
     print(f"triangles               {n_tri}")
     print(f"build_bvh (warm)        {t_bvh:.3f} s")
     print(f"build_geometry (warm)   {t_geom:.3f} s")
+    print(f"luxel's Embree scene    {t_attach:.3f} s (attach: vertex upload + build)")
     print(f"SAH cost                {sah_cost(bvh):.2f}")
     print(f"nodes                   {nodes.node_count.shape[0]} ({leaf.sum()} leaves)")
     print(f"mean leaf size          {nodes.node_count[leaf].mean():.2f}")
     print(f"max depth               {depth_of(nodes.node_count, nodes.node_offset)}")
     print(f"bytes/tri BVH           {bvh_bytes / n_tri:.1f}")
     print(f"bytes/tri BVH+p0,e1,e2  {(bvh_bytes + tri_bytes) / n_tri:.1f}")
-    print(f"bytes/tri all Geometry  {all_bytes / n_tri:.1f}")
+    print(f"bytes/tri all Geometry  {all_bytes / n_tri:.1f} (+ Embree's own copy)")
     embree = None
     if args.embree:
         Embree(pos[:5000], numba.get_num_threads())  # load the library once
@@ -209,49 +235,61 @@ def main() -> None:
             "(target <= 1.5x)"
         )
 
-    sets = {
-        "primary": camera_rays(args.rays),
-        "incoherent": random_rays(args.rays, lo.min(0), hi.max(0), rng),
-    }
+    if args.box:
+        # From inside the box: every ray hits a wall (the issue's measurement).
+        pad = 0.02 * (hi.max(0) - lo.min(0))
+        sets = {"incoherent": random_rays(args.rays, lo.min(0) + pad,
+                                          hi.max(0) - pad, rng)}  # fmt: skip
+    else:
+        sets = {
+            "primary": camera_rays(args.rays),
+            "incoherent": random_rays(args.rays, lo.min(0), hi.max(0), rng),
+        }
+    backends = {"bvh": geom, "embree": with_embree}
     n_threads = numba.get_num_threads()
     for threads in (n_threads, 1):
         numba.set_num_threads(threads)
         for name, (o, d) in sets.items():
             tmax = np.full(o.shape[0], np.inf)
-            trace_closest(geom, o[:64], d[:64], tmax[:64])
-            trace_any(geom, o[:64], d[:64], tmax[:64])
-            t, (t_hit, _) = best_of(
-                lambda o=o, d=d, tmax=tmax: trace_closest(geom, o, d, tmax)
-            )
-            hit = np.isfinite(t_hit).mean()
-            rate = o.shape[0] / t / 1e6
-            print(
-                f"closest {name:<10} {threads} thr  {rate:6.2f} Mrays/s  ({hit:.0%} hit)"
-            )
-            t, _ = best_of(lambda o=o, d=d, tmax=tmax: trace_any(geom, o, d, tmax))
-            cpu, _ = best_of(
-                lambda o=o, d=d, tmax=tmax: trace_closest(geom, o, d, tmax),
-                clock=time.process_time,
-            )
-            print(
-                f"closest {name:<10} {threads} thr  {o.shape[0] / cpu / 1e6:6.2f} "
-                "Mrays per CPU-second (robust to a loaded machine)"
-            )
-            print(
-                f"any     {name:<10} {threads} thr  {o.shape[0] / t / 1e6:6.2f} Mrays/s"
-            )
+            rates = {}
+            answers = {}
+            for label, g in backends.items():
+                trace_closest(g, o[:64], d[:64], tmax[:64])
+                trace_any(g, o[:64], d[:64], tmax[:64])
+                t, answers[label] = best_of(
+                    lambda g=g, o=o, d=d, tmax=tmax: trace_closest(g, o, d, tmax)
+                )
+                hit = np.isfinite(answers[label][0]).mean()
+                rate = rates[label, "closest"] = o.shape[0] / t / 1e6
+                print(f"closest {name:<10} {threads} thr  {label:<6} {rate:6.2f} "
+                      f"Mrays/s  ({hit:.0%} hit)")  # fmt: skip
+                t, _ = best_of(lambda g=g, o=o, d=d, tmax=tmax: trace_any(g, o, d, tmax))
+                rate = rates[label, "any"] = o.shape[0] / t / 1e6
+                print(f"any     {name:<10} {threads} thr  {label:<6} {rate:6.2f} Mrays/s")
+            (t_b, p_b), (t_e, p_e) = answers["bvh"], answers["embree"]
+            # Coplanar faces (the box's blocks stand on its floor) tie to float32
+            # rounding of their vertices.
+            same = (p_b == p_e) | np.isclose(t_b, t_e, rtol=1e-6, atol=0.0)
+            print(f"backends agree          {same.mean():.6%} of {name} rays "
+                  "(same primitive, or the same t to 1e-6)")  # fmt: skip
+            for q in ("closest", "any"):
+                print(f"ratio {q:<7} {name:<10} {threads} thr  embree backend / bvh  "
+                      f"{rates['embree', q] / rates['bvh', q]:.2f}x")  # fmt: skip
             if embree is not None and threads == n_threads:
-                t_e, prim_e = best_of(lambda o=o, d=d: embree.closest(o, d))
-                agree = np.mean(np.isfinite(t_hit) == (prim_e >= 0))
-                rate_e = o.shape[0] / t_e / 1e6
-                print(
-                    f"embree  {name:<10} {threads} thr  {rate_e:6.2f} Mrays/s  "
-                    f"({agree:.2%} of rays agree on hit / miss)"
-                )
-                print(
-                    f"ratio closest {name} luxel / embree  {rate / rate_e:.2f}x "
-                    "(target >= 0.6x)"
-                )
+                for q, call in (("closest", embree.closest), ("any", embree.occluded)):
+                    t_p, out = best_of(lambda o=o, d=d, call=call: call(o, d))
+                    rate_p = o.shape[0] / t_p / 1e6
+                    line = (
+                        f"embreex {q:<7} {name:<10} {threads} thr  {rate_p:6.2f} Mrays/s"
+                    )
+                    if q == "closest":
+                        agree = np.mean(np.isfinite(t_b) == (out >= 0))
+                        line += f"  ({agree:.2%} of rays agree with luxel on hit / miss)"
+                    print(line)
+                    for label in backends:
+                        ratio = rates[label, q] / rate_p
+                        print(f"ratio {q:<7} {name:<10} luxel {label:<6} / embreex  "
+                              f"{ratio:.2f}x (target >= 1.0x)")  # fmt: skip
     numba.set_num_threads(n_threads)
 
 

@@ -67,6 +67,7 @@ def render(
     preview: str | Path | None = None,
     preview_interval: float = 1.0,
     max_memory: int | None = None,
+    accel: str | None = None,
 ) -> Image:
     """Render ``scene`` and return the image.
 
@@ -144,6 +145,11 @@ def render(
         Bytes the render may use (default: the memory available now). The film,
         textures, geometry and BVH are estimated before anything is built, and an
         estimate over the limit is a :class:`LuxelError` (:mod:`luxel.util.memory`).
+    accel : {"auto", "embree", "bvh"}, optional
+        What traces the rays (:mod:`luxel.accel.embree`): Embree 4 called from the
+        kernels, luxel's own BVH, or ``auto`` (Embree where it loads); default
+        ``LUXEL_ACCEL`` or ``auto``. Ignored with ``compiled``, whose backend is its
+        own. The image is the same to floating-point tolerance.
 
     Raises
     ------
@@ -213,7 +219,7 @@ def render(
         # What the build and the film will take, before anything is built.
         estimate = memory_estimate(scene, (x1 - x0) * (y1 - y0), compiled is None)
         check_memory(sum(estimate.values()), _describe(estimate), file=scene.source)
-        data = compiled if compiled is not None else compile_scene(scene)
+        data = compiled if compiled is not None else compile_scene(scene, accel=accel)
     fparams = scene.filter.params()
     previous_threads = numba.get_num_threads()
     if threads is not None:

@@ -3,7 +3,8 @@
 :func:`build_geometry` takes triangle soups and spheres from the scene compiler, checks
 them, stores triangles as ``p0`` plus edges (float32), fills in missing normals and
 texture coordinates, bounds every primitive and builds the BVH over primitive ids
-(triangles ``0 .. T-1``, spheres ``T .. T+S-1``).
+(triangles ``0 .. T-1``, spheres ``T .. T+S-1``), a BVH of the spheres alone, and, where
+Embree is the backend (:mod:`luxel.accel.embree`), Embree's scene of the triangles.
 
 Defaults
     - Shading normals: stored only when given (``tri_n`` has zero rows otherwise, which
@@ -30,12 +31,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from os import PathLike
+from typing import TypeVar
 
 import numpy as np
 
+from luxel.accel import embree
 from luxel.accel.bvh import build_bvh, pack_nodes
 from luxel.errors import LuxelError
-from luxel.kernel.scene_data import Geometry
+from luxel.kernel.scene_data import Geometry, SceneData, empty_geometry
 from luxel.shapes.triangle import (
     DEFAULT_UV,
     round_down_f32,
@@ -43,7 +46,16 @@ from luxel.shapes.triangle import (
     triangle_bounds,
 )
 
-__all__ = ["build_geometry", "primitive_bounds", "geometric_normals", "DEFAULT_UV"]
+__all__ = [
+    "build_geometry",
+    "attach",
+    "backend",
+    "primitive_bounds",
+    "geometric_normals",
+    "DEFAULT_UV",
+]
+
+G = TypeVar("G", Geometry, SceneData)
 
 
 def _element(names: Sequence[str] | Mapping[int, str] | None, sid: int) -> str:
@@ -123,6 +135,7 @@ def build_geometry(
     *,
     names: Sequence[str] | Mapping[int, str] | None = None,
     file: str | PathLike[str] | None = None,
+    accel: str | None = None,
 ) -> Geometry:
     """Validate primitives, precompute triangle edges, and build the BVH.
 
@@ -145,6 +158,10 @@ def build_geometry(
         Shape name of each shape id, for error messages.
     file : path-like, optional
         Scene file, for error messages.
+    accel : {"auto", "embree", "bvh"} or None
+        Which backend traces the triangles (:func:`attach`); ``None`` reads
+        ``LUXEL_ACCEL``. luxel's own BVH is built in every case: it is the fallback and
+        the reference.
 
     Returns
     -------
@@ -205,6 +222,7 @@ def build_geometry(
     else:
         rot = np.asarray(sph_world_to_object, np.float64).reshape(n_sph, 3, 3).copy()
 
+    empty = empty_geometry()
     geom = Geometry(
         tri_p0=p0,
         tri_e1=e1,
@@ -219,9 +237,45 @@ def build_geometry(
         node_data=np.zeros((0, 8), np.float32),
         node_idata=np.zeros((0, 8), np.int32),
         prims=np.zeros(0, np.int32),
+        sph_node_data=empty.sph_node_data,
+        sph_node_idata=empty.sph_node_idata,
+        sph_prims=empty.sph_prims,
+        accel=empty.accel,
     )
 
     # ---- BVH over all primitives, in the traversal's packed layout ----
-    bvh = build_bvh(*primitive_bounds(geom))
+    bmin, bmax = primitive_bounds(geom)
+    bvh = build_bvh(bmin, bmax)
     node_data, node_idata = pack_nodes(bvh)
-    return geom._replace(node_data=node_data, node_idata=node_idata, prims=bvh.prims)
+    geom = geom._replace(node_data=node_data, node_idata=node_idata, prims=bvh.prims)
+    # ---- The spheres' own BVH, walked beside Embree's triangles ----
+    if n_sph:
+        sph = build_bvh(bmin[n_tri:], bmax[n_tri:])
+        sph_data, sph_idata = pack_nodes(sph)
+        geom = geom._replace(sph_node_data=sph_data, sph_node_idata=sph_idata,
+                             sph_prims=(sph.prims + n_tri).astype(np.int32))  # fmt: skip
+    return attach(geom, accel)
+
+
+def attach(data: G, accel: str | None = None) -> G:
+    """``data`` (a Geometry or SceneData) with a ray-query backend of this process.
+
+    Embree's scene handle is an address in the process that built it: a geometry that
+    arrives from another process (a cluster worker's) gets its own here, and one whose
+    backend is luxel's BVH gets the zero handle.
+
+    Parameters
+    ----------
+    accel : {"auto", "embree", "bvh"} or None
+        :func:`luxel.accel.embree.choose`; ``None`` reads ``LUXEL_ACCEL``.
+    """
+    if embree.choose(accel) == "embree" and data.tri_p0.shape[0] > 0:
+        handle = embree.build(data.tri_p0, data.tri_e1, data.tri_e2)
+    else:
+        handle = embree.NO_SCENE.copy()
+    return data._replace(accel=handle)
+
+
+def backend(data: Geometry | SceneData) -> str:
+    """``"embree"`` when ``data``'s triangles are traced by Embree, else ``"bvh"``."""
+    return "embree" if int(data.accel[0]) != 0 else "bvh"

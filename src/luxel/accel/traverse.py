@@ -46,6 +46,7 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from luxel.accel.embree import rtc_intersect, rtc_occluded
 from luxel.kernel.borrow import borrow
 from luxel.shapes.sphere import intersect_sphere
 from luxel.shapes.triangle import intersect_triangle
@@ -366,6 +367,50 @@ def _traverse(
 
 
 @device
+def _walk(geom, o, d, tmin, tmax, any_hit):
+    """luxel's own BVH over every primitive."""
+    return _traverse(geom.node_data, geom.node_idata, geom.prims, geom.tri_p0,
+                     geom.tri_e1, geom.tri_e2, geom.sph_center, geom.sph_radius,
+                     o, d, tmin, tmax, any_hit)  # fmt: skip
+
+
+@device
+def _walk_spheres(geom, o, d, tmin, tmax, any_hit):
+    """The spheres' own BVH (beside Embree's triangles)."""
+    return _traverse(geom.sph_node_data, geom.sph_node_idata, geom.sph_prims,
+                     geom.tri_p0, geom.tri_e1, geom.tri_e2, geom.sph_center,
+                     geom.sph_radius, o, d, tmin, tmax, any_hit)  # fmt: skip
+
+
+@device
+def _embree_closest(geom, scene, o, d, tmin, tmax):
+    """Closest hit with Embree tracing the triangles and luxel the spheres.
+
+    Embree's ``t`` and barycentrics are float32: the same hit as luxel's BVH gives, to
+    float32 rounding (``tests/luxel/accel/test_embree.py``). Testing its triangle again
+    in float64 made them luxel's to the bit but cost 1.25x the time of an incoherent
+    ray on a 1.3M-triangle mesh (three more cache misses a ray; docs/performance.md).
+    """
+    t32, u, v, k, hit = rtc_intersect(scene, o, d, tmin, tmax)
+    best_t = tmax
+    best_prim = -1
+    best_b1 = 0.0
+    best_b2 = 0.0
+    if hit:
+        best_t = np.float64(t32)
+        best_prim = np.int64(k)
+        best_b1 = np.float64(u)
+        best_b2 = np.float64(v)
+    if geom.sph_prims.shape[0] > 0:
+        t, prim, _, _ = _walk_spheres(geom, o, d, tmin, best_t, False)
+        if prim >= 0:
+            return t, prim, 0.0, 0.0
+    if best_prim < 0:
+        return math.inf, -1, 0.0, 0.0
+    return best_t, best_prim, best_b1, best_b2
+
+
+@device
 def intersect_closest(geom, o, d, tmin, tmax):
     """Nearest hit along a ray.
 
@@ -386,21 +431,10 @@ def intersect_closest(geom, o, d, tmin, tmax):
     b1, b2 : float
         Barycentrics of the triangle's ``p1``, ``p2`` (0 for spheres and misses).
     """
-    return _traverse(
-        geom.node_data,
-        geom.node_idata,
-        geom.prims,
-        geom.tri_p0,
-        geom.tri_e1,
-        geom.tri_e2,
-        geom.sph_center,
-        geom.sph_radius,
-        o,
-        d,
-        tmin,
-        tmax,
-        False,
-    )
+    scene = geom.accel[0]
+    if scene != 0:
+        return _embree_closest(geom, scene, o, d, tmin, tmax)
+    return _walk(geom, o, d, tmin, tmax, False)
 
 
 @device
@@ -417,22 +451,14 @@ def intersect_any(geom, o, d, tmin, tmax):
     -------
     bool
     """
-    hit = _traverse(
-        geom.node_data,
-        geom.node_idata,
-        geom.prims,
-        geom.tri_p0,
-        geom.tri_e1,
-        geom.tri_e2,
-        geom.sph_center,
-        geom.sph_radius,
-        o,
-        d,
-        tmin,
-        tmax,
-        True,
-    )
-    return hit[1] >= 0
+    scene = geom.accel[0]
+    if scene != 0:
+        if rtc_occluded(scene, o, d, tmin, tmax):
+            return True
+        if geom.sph_prims.shape[0] == 0:
+            return False
+        return _walk_spheres(geom, o, d, tmin, tmax, True)[1] >= 0
+    return _walk(geom, o, d, tmin, tmax, True)[1] >= 0
 
 
 # ---- Brute force (references for tests) ---------------------------------------------

@@ -12,6 +12,7 @@ checkpoint from someone else cannot choose where luxel writes or connects.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -168,6 +169,15 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         metavar="DIR",
         help="refuse to read any file outside DIR while loading the scene (the scene "
         "file, includes, meshes, textures): for scenes from people you do not trust",
+    )
+    r.add_argument(
+        "--accel",
+        choices=("auto", "embree", "bvh"),
+        default=None,
+        help="what traces the rays: embree (Embree 4 from the embreex wheel, called "
+        "from inside the kernels; the fastest), bvh (luxel's own BVH), or auto, the "
+        "default (Embree where it loads, with a one-line note where it does not). "
+        "Hits are the same to floating-point tolerance; also set by LUXEL_ACCEL",
     )
     r.add_argument(
         "--max-memory",
@@ -431,6 +441,19 @@ def _mark_kernels_compiled(integrator: str) -> None:
         pass  # a read-only cache folder: the message shows again, nothing worse
 
 
+def _say_accel(console: Any, args: argparse.Namespace) -> None:
+    """One line where ``auto`` falls back to luxel's BVH because Embree cannot load."""
+    from luxel.accel import embree
+
+    if embree.choose(args.accel) == "bvh" and (args.accel or "auto") != "bvh":
+        if not args.quiet and os.environ.get("LUXEL_ACCEL", "auto").lower() != "bvh":
+            console.print(
+                f"[yellow]note: tracing with luxel's own BVH, slower than Embree: "
+                f"{embree.unavailable_reason()}[/]",
+                highlight=False,
+            )
+
+
 def run(args: argparse.Namespace) -> int:
     """Render what ``args`` asks for and write the image(s); returns the exit status.
 
@@ -536,6 +559,7 @@ def run(args: argparse.Namespace) -> int:
             spp=spp,
         )
 
+    _say_accel(console, args)
     note = None if args.quiet or _kernels_compiled(integrator) else _CompileNote(console)
     try:
         image = luxel.render(
@@ -558,6 +582,7 @@ def run(args: argparse.Namespace) -> int:
             resume=args.resume,
             overwrite=args.overwrite,
             argv=["render", *image_argv(args)],
+            accel=args.accel,
             max_memory=args.max_memory,
             workers=args.workers,
             scheduler=args.scheduler,

@@ -32,6 +32,8 @@ from typing import Any
 import numba
 import numpy as np
 
+from luxel.accel.embree import NO_SCENE
+from luxel.accel.geometry import attach
 from luxel.distributed.merge import PassResult
 from luxel.rendering.checkpoint import update_digest
 from luxel.rendering.job import RenderJob
@@ -122,7 +124,9 @@ def split(job: RenderJob, sources: str) -> tuple[Template, dict[str, np.ndarray]
             return Ref(d, v.nbytes)
         return v
 
-    small = replace(job, data=_map(job.data, out), aux=_map(job.aux, out))
+    # The Embree handle is an address of this process: the worker makes its own (join).
+    data = job.data._replace(accel=NO_SCENE)
+    small = replace(job, data=_map(data, out), aux=_map(job.aux, out))
     h = hashlib.sha256(sources.encode())
     for name in small.__dataclass_fields__:
         h.update(name.encode())
@@ -151,10 +155,37 @@ def join(template: Template) -> RenderJob:
         return v
 
     job = template.job
+    key = tuple(_digest(getattr(job.data, name)) for name in _TRIANGLES)
     job = replace(job, data=_map(job.data, back), aux=_map(job.aux, back))
     if missing:
         raise KeyError(missing)
-    return job
+    return replace(job, data=_attached(job.data, key))
+
+
+#: Embree scenes made on this worker, by the job's geometry (the digests of its
+#: triangle arrays): the passes of one job, and later jobs of the same scene, share one.
+_ACCEL: OrderedDict[tuple[str, ...], Any] = OrderedDict()
+_ACCEL_KEEP = 4
+
+
+_TRIANGLES = ("tri_p0", "tri_e1", "tri_e2")
+
+
+def _digest(value: Any) -> str:
+    return value.digest if isinstance(value, Ref) else _hash(value)
+
+
+def _attached(data: Any, key: tuple[str, ...]) -> Any:
+    """``data`` with this worker's backend for its triangles (:func:`attach`);
+    ``key`` names the triangles (their arrays' digests)."""
+    handle = _ACCEL.get(key)
+    if handle is None:
+        handle = attach(data).accel
+        _ACCEL[key] = handle
+        while len(_ACCEL) > _ACCEL_KEEP:
+            _ACCEL.popitem(last=False)
+    _ACCEL.move_to_end(key)
+    return data._replace(accel=handle)
 
 
 def lacking(digests: list[str]) -> list[str]:

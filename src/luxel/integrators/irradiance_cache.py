@@ -151,7 +151,7 @@ from luxel.integrators.path import trace
 from luxel.integrators.prepare import PrepareContext
 from luxel.integrators.surface import surface_step
 from luxel.kernel.borrow import borrow
-from luxel.kernel.scene_data import SceneData
+from luxel.kernel.scene_data import SceneData, content_fields
 from luxel.lights import area_Le, env_Le
 from luxel.materials import bsdf_base, bsdf_is_delta, bsdf_is_lambertian, bsdf_sample
 from luxel.samplers import sample_1d, sample_2d
@@ -1045,7 +1045,7 @@ def build_cache(ctx: PrepareContext) -> tuple[Records, dict[str, Any]]:
 def _scene_hash(data) -> str:
     """SHA-1 of the compiled scene's arrays (geometry, materials, lights, camera)."""
     h = hashlib.sha1()
-    for name, value in zip(data._fields, data, strict=True):
+    for name, value in content_fields(data):
         h.update(name.encode())
         if isinstance(value, np.ndarray):
             h.update(str(value.dtype).encode() + str(value.shape).encode())

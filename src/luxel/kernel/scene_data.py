@@ -29,6 +29,8 @@ __all__ = [
     "scene_geometry",
     "empty_geometry",
     "empty_scene_data",
+    "PROCESS_LOCAL",
+    "content_fields",
     "MAT_PARAMS",
     "LIGHT_PARAMS",
     "CAMERA_PARAMS",
@@ -80,6 +82,14 @@ class Geometry(NamedTuple):
         :func:`luxel.accel.bvh.unpack_nodes` gives the separate arrays back.
     prims : (P,) int32
         Primitive ids in leaf order.
+    sph_node_data, sph_node_idata, sph_prims
+        A BVH of the spheres alone, in the same layout (``sph_prims`` holds sphere
+        primitive ids ``T ..``; no entries without spheres): with Embree tracing the
+        triangles, spheres are walked here.
+    accel : (1,) uint64
+        The Embree scene of the triangles (:func:`luxel.accel.embree.build`), ``0`` when
+        the kernels walk luxel's own BVH. An address in this process: never hashed,
+        replaced in another process (:func:`luxel.accel.geometry.attach`).
     """
 
     tri_p0: np.ndarray
@@ -95,6 +105,10 @@ class Geometry(NamedTuple):
     node_data: np.ndarray
     node_idata: np.ndarray
     prims: np.ndarray
+    sph_node_data: np.ndarray
+    sph_node_idata: np.ndarray
+    sph_prims: np.ndarray
+    accel: np.ndarray
 
 
 class SceneData(NamedTuple):
@@ -108,7 +122,7 @@ class SceneData(NamedTuple):
 
     Attributes
     ----------
-    tri_p0 ... prims
+    tri_p0 ... accel
         As in :class:`Geometry`.
     shape_material : (NS,) int32
         Material row of each shape.
@@ -206,6 +220,10 @@ class SceneData(NamedTuple):
     node_data: np.ndarray
     node_idata: np.ndarray
     prims: np.ndarray
+    sph_node_data: np.ndarray
+    sph_node_idata: np.ndarray
+    sph_prims: np.ndarray
+    accel: np.ndarray
     shape_material: np.ndarray
     shape_light: np.ndarray
     shape_flags: np.ndarray
@@ -239,6 +257,19 @@ class SceneData(NamedTuple):
     plugins: Any
 
 
+#: Fields that hold values of this process (addresses), not of the scene: left out of
+#: every hash of a scene and replaced where a scene moves to another process.
+PROCESS_LOCAL = frozenset({"accel"})
+
+
+def content_fields(data: Any):
+    """``(name, value)`` of the fields of a Geometry or SceneData that describe the
+    scene (all but :data:`PROCESS_LOCAL`), in order: what a hash of the scene reads."""
+    for name, value in zip(data._fields, data, strict=True):
+        if name not in PROCESS_LOCAL:
+            yield name, value
+
+
 def _empty_nodes() -> tuple[np.ndarray, np.ndarray]:
     # One node with inverted bounds (+inf / -inf), which no ray enters.
     data = np.zeros((1, 8), np.float32)
@@ -265,6 +296,10 @@ def empty_geometry() -> Geometry:
         node_data=empty[0],
         node_idata=empty[1],
         prims=np.zeros(0, np.int32),
+        sph_node_data=empty[0],
+        sph_node_idata=empty[1],
+        sph_prims=np.zeros(0, np.int32),
+        accel=np.zeros(1, np.uint64),
     )
 
 

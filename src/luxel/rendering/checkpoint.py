@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from luxel.errors import LuxelError
+from luxel.kernel.scene_data import content_fields
 from luxel.util.atomic import atomic_path
 from luxel.util.limits import MAX_PIXELS, MAX_SPP
 from luxel.util.memory import check as check_memory
@@ -77,9 +78,9 @@ def fingerprint(data: Any, **settings: Any) -> dict[str, Any]:
     ``data`` is the ``SceneData``; ``settings`` are plain values (arrays are hashed).
     """
     h = hashlib.sha256()
-    for name in data._fields:
+    for name, value in content_fields(data):
         h.update(name.encode())
-        update_digest(getattr(data, name), h)
+        update_digest(value, h)
     out: dict[str, Any] = {"scene": h.hexdigest()}
     for key, value in sorted(settings.items()):
         if isinstance(value, np.ndarray):

@@ -24,8 +24,11 @@ from luxel.textures.bump import BUMP_NORMAL, build_bump_table
 __all__ = ["compile_scene"]
 
 
-def compile_scene(scene: Scene) -> SceneData:
+def compile_scene(scene: Scene, *, accel: str | None = None) -> SceneData:
     """Flatten ``scene`` into the arrays the kernels read.
+
+    ``accel`` chooses what traces the rays (:func:`luxel.accel.geometry.attach`):
+    ``"auto"``, ``"embree"`` or ``"bvh"``; ``None`` reads ``LUXEL_ACCEL``.
 
     Raises
     ------
@@ -111,6 +114,7 @@ def compile_scene(scene: Scene) -> SceneData:
         np.asarray(sph_rot, dtype=np.float64).reshape(-1, 3, 3),
         names=[s.name for s in scene.shapes],
         file=where,
+        accel=accel,
     )
 
     # ---- Bounds ----------------------------------------------------------------------

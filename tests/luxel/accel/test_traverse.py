@@ -1,10 +1,16 @@
-"""BVH queries agree with brute force on random soups, including the awkward rays."""
+"""BVH queries agree with brute force on random soups, including the awkward rays.
+
+These test luxel's own BVH (``accel="bvh"``), which must agree with brute force on every
+ray, the ones aimed exactly at edges and vertices included; Embree's backend is tested
+against it in ``test_embree.py``.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from luxel_soups import rays, soup
 
 from luxel.accel.geometry import build_geometry
 from luxel.accel.traverse import (
@@ -17,68 +23,6 @@ from luxel.kernel.scene_data import Geometry, empty_geometry
 from luxel.shapes.sphere import intersect_sphere
 
 F32 = np.float32
-
-
-def soup(rng: np.random.Generator, n_tri: int, n_sph: int, *, degenerate: bool = True):
-    """Random triangles (with degenerate and coincident ones) and spheres."""
-    c = rng.uniform(-2, 2, (n_tri, 1, 3))
-    pos = c + rng.normal(size=(n_tri, 3, 3)) * rng.uniform(0.05, 1.0, (n_tri, 1, 1))
-    if degenerate and n_tri >= 4:
-        k = n_tri // 4
-        pos[:k, 2] = pos[:k, 0] + 2.0 * (pos[:k, 1] - pos[:k, 0])  # collinear
-        pos[k : 2 * k] = pos[2 * k : 3 * k]  # coincident pairs
-    # Some axis-aligned triangles on the plane y = 0, for rays along it.
-    m = n_tri // 8
-    pos[n_tri - m :, :, 1] = 0.0
-    center = rng.uniform(-2, 2, (n_sph, 3))
-    radius = rng.uniform(0.05, 0.8, n_sph)
-    return build_geometry(
-        pos,
-        None,
-        None,
-        np.zeros(n_tri, np.int32),
-        center,
-        radius,
-        np.zeros(n_sph, np.int32),
-    )
-
-
-def vertices(geom: Geometry) -> np.ndarray:
-    """(T, 3, 3) float64 vertices as the kernels see them."""
-    p0 = geom.tri_p0.astype(float)
-    return np.stack([p0, p0 + geom.tri_e1, p0 + geom.tri_e2], axis=1)
-
-
-def rays(geom: Geometry, rng: np.random.Generator, n: int):
-    """A mix: random rays, rays aimed at vertices, edges and interiors, rays along the
-    plane y = 0, rays from inside spheres."""
-    kinds = rng.integers(0, 6, n)
-    o = rng.uniform(-4, 4, (n, 3))
-    d = rng.normal(size=(n, 3))
-    v = vertices(geom)
-    t_count = v.shape[0]
-    if t_count:
-        tri = rng.integers(0, t_count, n)
-        w = rng.dirichlet([1, 1, 1], n)
-        corner = rng.integers(0, 3, n)
-        vert = v[tri, corner]
-        edge = v[tri, corner] * 0.5 + v[tri, (corner + 1) % 3] * 0.5
-        inner = np.einsum("nk,nkc->nc", w, v[tri])
-        d = np.where((kinds == 1)[:, None], vert - o, d)
-        d = np.where((kinds == 2)[:, None], edge - o, d)
-        d = np.where((kinds == 3)[:, None], inner - o, d)
-    along = kinds == 4
-    o[along, 1] = 0.0
-    d[along, 1] = 0.0
-    d[along] += (np.abs(d[along]).sum(1) == 0)[:, None]
-    s_count = geom.sph_radius.shape[0]
-    if s_count:
-        sph = rng.integers(0, s_count, n)
-        inside = kinds == 5
-        offset = rng.normal(size=(n, 3))
-        offset *= (0.9 * geom.sph_radius[sph] / np.linalg.norm(offset, axis=1))[:, None]
-        o[inside] = geom.sph_center[sph[inside]] + offset[inside] * rng.random((1,))
-    return o, d
 
 
 def assert_agree(geom: Geometry, o: np.ndarray, d: np.ndarray) -> int:
@@ -161,7 +105,7 @@ def test_axis_parallel_rays_on_box_faces():
     pos = np.array(tris, float)
     geom = build_geometry(
         pos, None, None, np.zeros(len(pos), np.int32),
-        np.zeros((0, 3)), np.zeros(0), np.zeros(0, np.int32),
+        np.zeros((0, 3)), np.zeros(0), np.zeros(0, np.int32), accel="bvh",
     )  # fmt: skip
     g = np.arange(0, 8.5, 0.5)
     x, y = np.meshgrid(g, g)
