@@ -9,6 +9,9 @@ ratios the issue asks for:
 
     ratio time mitsuba-llvm / luxel at 64 spp  (target >= 1.0, at equal or lower error)
     ratio time mitsuba-scalar / luxel at 64 spp
+    ratio time luxel-bvh / luxel at 64 spp     (Embree's gain over luxel's own BVH)
+
+``luxel`` traces with Embree (``accel="embree"``), ``luxel-bvh`` with luxel's own BVH.
 
 Each relMSE is the mean over the ``--repeat`` timed renders (seeds 1..N). The scene's
 tent filter is reconstructed differently by the two (luxel samples it by importance, so
@@ -49,7 +52,7 @@ SCENE = "cornell-box-bitterli/scene_v3.xml"
 REFERENCE = "cornell-box-bitterli/TungstenRender.exr"
 
 
-def luxel_renderer(path: Path, n: int, max_depth: int, box: bool):
+def luxel_renderer(path: Path, n: int, max_depth: int, box: bool, accel: str):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         scene = luxel.load(path)
@@ -64,6 +67,7 @@ def luxel_renderer(path: Path, n: int, max_depth: int, box: bool):
             integrator="path",
             max_depth=max_depth,
             seed=seed,
+            accel=accel,
         )
         return image.pixels.astype(np.float64), float(image.metadata["time"])
 
@@ -123,7 +127,8 @@ def main() -> None:
     ref = ref.reshape(n, k, n, k, 3).mean(axis=(1, 3))
     box = args.filter == "box"
     renderers = {
-        "luxel": luxel_renderer(assets / SCENE, n, args.max_depth, box),
+        "luxel": luxel_renderer(assets / SCENE, n, args.max_depth, box, "embree"),
+        "luxel-bvh": luxel_renderer(assets / SCENE, n, args.max_depth, box, "bvh"),
         "mitsuba-llvm": mitsuba_renderer(
             assets / SCENE, n, args.max_depth, "llvm_ad_rgb", box
         ),
@@ -152,7 +157,7 @@ def main() -> None:
                 + " ".join(f"{c:.4f}" for c in pixels.mean(axis=(0, 1)))
             )
     at = {name: next(c for c in cs if c[0] == args.spp) for name, cs in curves.items()}
-    for peer in ("mitsuba-llvm", "mitsuba-scalar"):
+    for peer in ("mitsuba-llvm", "mitsuba-scalar", "luxel-bvh"):
         ratio = at[peer][1] / at["luxel"][1]
         err = at["luxel"][2] / at[peer][2]
         print(
@@ -167,7 +172,8 @@ def main() -> None:
 
         fig, ax = plt.subplots(figsize=(6, 4.2), dpi=120)
         # Distinct markers and line styles: curves that coincide stay visible.
-        styles = {"luxel": "o-", "mitsuba-llvm": "s--", "mitsuba-scalar": "^:"}
+        styles = {"luxel": "o-", "luxel-bvh": "x-", "mitsuba-llvm": "s--",
+                  "mitsuba-scalar": "^:"}  # fmt: skip
         for name, cs in curves.items():
             t = [c[1] for c in cs]
             e = [c[2] for c in cs]

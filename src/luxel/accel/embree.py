@@ -155,9 +155,10 @@ def _candidates() -> list[str]:
         for folder in (pkg.parent / "embreex.libs", pkg / ".dylibs", pkg):
             if folder.is_dir():
                 out += [str(p) for p in sorted(folder.glob("*embree4*"))]
-    system = ctypes.util.find_library("embree4")
-    if system:
-        out.append(system)
+    if not out:  # (find_library runs ldconfig: tens of milliseconds, so only then)
+        system = ctypes.util.find_library("embree4")
+        if system:
+            out.append(system)
     return out
 
 
