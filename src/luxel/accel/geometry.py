@@ -50,6 +50,7 @@ __all__ = [
     "build_geometry",
     "attach",
     "backend",
+    "has_bvh",
     "primitive_bounds",
     "geometric_normals",
     "DEFAULT_UV",
@@ -160,8 +161,8 @@ def build_geometry(
         Scene file, for error messages.
     accel : {"auto", "embree", "bvh"} or None
         Which backend traces the triangles (:func:`attach`); ``None`` reads
-        ``LUXEL_ACCEL``. luxel's own BVH is built in every case: it is the fallback and
-        the reference.
+        ``LUXEL_ACCEL``. luxel's own BVH over every primitive is built only where it
+        traces (with Embree, ``node_data`` holds the root's box alone).
 
     Returns
     -------
@@ -243,37 +244,65 @@ def build_geometry(
         accel=empty.accel,
     )
 
-    # ---- BVH over all primitives, in the traversal's packed layout ----
-    bmin, bmax = primitive_bounds(geom)
-    bvh = build_bvh(bmin, bmax)
-    node_data, node_idata = pack_nodes(bvh)
-    geom = geom._replace(node_data=node_data, node_idata=node_idata, prims=bvh.prims)
     # ---- The spheres' own BVH, walked beside Embree's triangles ----
+    bmin, bmax = primitive_bounds(geom)
     if n_sph:
         sph = build_bvh(bmin[n_tri:], bmax[n_tri:])
         sph_data, sph_idata = pack_nodes(sph)
         geom = geom._replace(sph_node_data=sph_data, sph_node_idata=sph_idata,
                              sph_prims=(sph.prims + n_tri).astype(np.int32))  # fmt: skip
-    return attach(geom, accel)
+    # ---- luxel's BVH over all primitives (only its root's box where Embree traces) ----
+    geom = geom._replace(**_root_only(bmin, bmax))
+    return attach(geom, accel, bounds=(bmin, bmax))
 
 
-def attach(data: G, accel: str | None = None) -> G:
+def _root_only(bmin: np.ndarray, bmax: np.ndarray) -> dict[str, np.ndarray]:
+    """The BVH fields of a geometry whose BVH is not built: one row with the box of
+    everything (the scene's bounds, which the compiler reads) and no primitives, which
+    a walk takes as a miss (:func:`luxel.accel.traverse.intersect_closest`)."""
+    data = np.zeros((1, 8), np.float32)
+    if bmin.shape[0]:
+        data[0, 0:3] = bmin.min(axis=0)
+        data[0, 3:6] = bmax.max(axis=0)
+    else:
+        data[0, 0:3] = np.inf
+        data[0, 3:6] = -np.inf
+    return {"node_data": data, "node_idata": data.view(np.int32),
+            "prims": np.zeros(0, np.int32)}  # fmt: skip
+
+
+def has_bvh(data: Geometry | SceneData) -> bool:
+    """Whether luxel's own BVH over every primitive is built (it is not where Embree
+    traces the triangles: :func:`attach` builds it when it is needed)."""
+    n = data.tri_p0.shape[0] + data.sph_radius.shape[0]
+    return n == 0 or data.prims.shape[0] == n
+
+
+def attach(data: G, accel: str | None = None, *, bounds=None) -> G:
     """``data`` (a Geometry or SceneData) with a ray-query backend of this process.
 
-    Embree's scene handle is an address in the process that built it: a geometry that
-    arrives from another process (a cluster worker's) gets its own here, and one whose
-    backend is luxel's BVH gets the zero handle.
+    With Embree, its scene of the triangles (spheres are walked in their own BVH);
+    otherwise luxel's BVH over every primitive, built here if ``data`` lacks it. An
+    Embree handle is an address in the process that built it: a geometry that arrives
+    from another process (a cluster worker's) gets its own here.
 
     Parameters
     ----------
     accel : {"auto", "embree", "bvh"} or None
         :func:`luxel.accel.embree.choose`; ``None`` reads ``LUXEL_ACCEL``.
+    bounds : (bmin, bmax), optional
+        :func:`primitive_bounds` of ``data``, where the caller has them.
     """
     if embree.choose(accel) == "embree" and data.tri_p0.shape[0] > 0:
-        handle = embree.build(data.tri_p0, data.tri_e1, data.tri_e2)
-    else:
-        handle = embree.NO_SCENE.copy()
-    return data._replace(accel=handle)
+        return data._replace(accel=embree.build(data.tri_p0, data.tri_e1, data.tri_e2))
+    if not has_bvh(data):
+        bmin, bmax = bounds if bounds is not None else primitive_bounds(data)
+        if bmin.shape[0]:
+            bvh = build_bvh(bmin, bmax)
+            node_data, node_idata = pack_nodes(bvh)
+            data = data._replace(node_data=node_data, node_idata=node_idata,
+                                 prims=bvh.prims)  # fmt: skip
+    return data._replace(accel=embree.NO_SCENE.copy())
 
 
 def backend(data: Geometry | SceneData) -> str:

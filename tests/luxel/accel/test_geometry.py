@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from luxel.accel.bvh import build_bvh, unpack_nodes
-from luxel.accel.geometry import build_geometry, primitive_bounds
+from luxel.accel.geometry import (
+    attach,
+    backend,
+    build_geometry,
+    has_bvh,
+    primitive_bounds,
+)
 from luxel.errors import LuxelError
 
 NO_SPHERES = (np.zeros((0, 3)), np.zeros(0), np.zeros(0, np.int32))
@@ -54,8 +60,9 @@ def test_primitive_ids_and_bounds():
     center = rng.normal(size=(4, 3)) * 50
     radius = rng.uniform(0.1, 3, 4)
     g = build_geometry(
-        pos, None, None, np.arange(50) % 3, center, radius, np.array([3, 4, 4, 5])
-    )
+        pos, None, None, np.arange(50) % 3, center, radius, np.array([3, 4, 4, 5]),
+        accel="bvh",
+    )  # fmt: skip
     assert np.array_equal(np.sort(g.prims), np.arange(54))
     assert g.tri_shape.dtype == g.sph_shape.dtype == np.int32
     assert np.array_equal(g.sph_world_to_object, np.broadcast_to(np.eye(3), (4, 3, 3)))
@@ -72,6 +79,36 @@ def test_primitive_ids_and_bounds():
     for a, b in zip(ref, bvh, strict=True):
         assert np.array_equal(a, b)
     assert np.shares_memory(g.node_data, g.node_idata)
+    # The spheres' own BVH holds their primitive ids.
+    assert np.array_equal(np.sort(g.sph_prims), np.arange(50, 54))
+
+
+def test_bvh_built_only_where_it_traces():
+    """Where Embree traces the triangles, luxel's BVH is the root's box alone (the
+    scene's bounds); asking for the BVH backend builds it."""
+    from luxel.accel import embree
+
+    if not embree.available():
+        pytest.skip(f"Embree not loaded: {embree.unavailable_reason()}")
+    rng = np.random.default_rng(7)
+    pos = tris(rng, 40)
+    center = rng.normal(size=(2, 3))
+    radius = np.array([0.5, 1.0])
+    shapes = np.zeros(40, np.int32)
+    args = (pos, None, None, shapes, center, radius, np.zeros(2, np.int32))
+    g = build_geometry(*args, accel="embree")
+    assert backend(g) == "embree" and not has_bvh(g)
+    assert g.node_data.shape == (1, 8) and g.prims.shape == (0,)
+    lo, hi = primitive_bounds(g)
+    assert np.array_equal(g.node_data[0, 0:3], lo.min(0))
+    assert np.array_equal(g.node_data[0, 3:6], hi.max(0))
+    b = attach(g, "bvh")
+    assert backend(b) == "bvh" and has_bvh(b)
+    ref = build_geometry(*args, accel="bvh")
+    # The same scene bounds either way (the compiler reads them: same camera, lights).
+    assert np.array_equal(ref.node_data[0, 0:6], g.node_data[0, 0:6])
+    for name in ("node_data", "prims"):
+        assert np.array_equal(getattr(b, name), getattr(ref, name))
 
 
 def test_empty_input():
