@@ -11,6 +11,7 @@ cluster (:mod:`luxel.distributed`).
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +20,7 @@ import numba
 from luxel.errors import LuxelError
 from luxel.integrators import INTEGRATORS, requested_options, resolve_options
 from luxel.kernel.scene_data import SceneData
+from luxel.lights import LIGHT_SAMPLERS
 from luxel.rendering.image import Image
 from luxel.rendering.job import PASS_SPP, TIME_LIMITED_SPP, RenderProgress
 from luxel.rendering.local import render_locally
@@ -46,6 +48,7 @@ def render(
     max_depth: int | None = None,
     seed: int | None = None,
     sampler: str | None = None,
+    light_sampler: str | None = None,
     resolution: tuple[int, int] | None = None,
     crop: tuple[int, int, int, int] | None = None,
     pixel: tuple[int, int] | None = None,
@@ -87,6 +90,9 @@ def render(
         or ``tiles``.
     sampler : str, optional
         ``independent``, ``stratified`` or ``sobol``.
+    light_sampler : str, optional
+        How next-event estimation chooses a light: ``bvh`` (by what each may give the
+        shading point) or ``power`` (default: the scene's; ``luxel.lights.light``).
     resolution : (width, height), optional
         Replace the film resolution.
     crop : (x0, y0, x1, y1), optional
@@ -180,6 +186,15 @@ def render(
     sampler_name = sampler or settings.sampler
     if sampler_name not in SAMPLERS:
         raise LuxelError(f"unknown sampler {sampler_name!r} (use {', '.join(SAMPLERS)})")
+    if light_sampler is not None and light_sampler != settings.light_sampler:
+        if light_sampler not in LIGHT_SAMPLERS:
+            raise LuxelError(
+                f"unknown light sampler {light_sampler!r} "
+                f"(use {', '.join(LIGHT_SAMPLERS)})"
+            )
+        settings = replace(settings, light_sampler=light_sampler)
+        scene = Scene(**{**scene.__dict__, "settings": settings})
+        compiled = None
     if resolution is not None:
         w, h = resolution
         w = integer(w, "resolution width", 1, MAX_SIDE)

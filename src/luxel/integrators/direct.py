@@ -70,7 +70,7 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
     t2, prim2, c1, c2 = intersect_closest(scene, origin, wi, 0.0, np.inf)
     if prim2 < 0:
         Le = env_Le(scene, wi)
-        w = 1.0 if is_delta else env_mis_weight(scene, wi, pdf)
+        w = 1.0 if is_delta else env_mis_weight(scene, p, ng, wi, pdf)
     else:
         p2, ng2, ns2, u2_, v2_, dpdu2, dpdv2, shape2 = surface_interaction(
             scene, scene.shape_flags, origin, wi, t2, prim2, c1, c2
@@ -79,7 +79,11 @@ def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp
         if light2 < 0:
             return L
         Le = area_Le(scene, light2, ng2, neg(wi))
-        w = 1.0 if is_delta else emitter_mis_weight(scene, light2, p, wi, t2, ng2, pdf)
+        w = (
+            1.0
+            if is_delta
+            else emitter_mis_weight(scene, light2, p, ng, wi, t2, ng2, pdf)
+        )
     return (
         L[0] + beta[0] * Le[0] * w,
         L[1] + beta[1] * Le[1] * w,

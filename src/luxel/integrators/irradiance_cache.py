@@ -642,6 +642,7 @@ def li(scene, opts, aux, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index
     specular = True  # last scattering was a delta lobe (or the camera)
     prev_pdf = 0.0  # BSDF pdf of the last direction, for MIS
     prev_p = o  # the vertex the current ray left from
+    prev_n = (0.0, 0.0, 0.0)  # its geometric normal (light selection at prev_p)
     depth = 0  # segments traced so far
     cached = False  # the cache gave the last vertex's indirect light: emission only
     while True:
@@ -650,7 +651,11 @@ def li(scene, opts, aux, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index
         if prim < 0:
             Le = env_Le(scene, d)
             if depth + 1 >= min_depth and not is_black(Le):
-                w = 1.0 if specular else env_mis_weight(scene, d, prev_pdf)
+                w = (
+                    1.0
+                    if specular
+                    else env_mis_weight(scene, prev_p, prev_n, d, prev_pdf)
+                )
                 L = (L[0] + beta[0] * Le[0] * w, L[1] + beta[1] * Le[1] * w,
                      L[2] + beta[2] * Le[2] * w)  # fmt: skip
             break
@@ -666,7 +671,9 @@ def li(scene, opts, aux, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index
                 if specular:
                     w = 1.0
                 else:
-                    w = emitter_mis_weight(scene, light, prev_p, d, t, ng, prev_pdf)
+                    w = emitter_mis_weight(
+                        scene, light, prev_p, prev_n, d, t, ng, prev_pdf
+                    )
                 L = (L[0] + beta[0] * Le[0] * w, L[1] + beta[1] * Le[1] * w,
                      L[2] + beta[2] * Le[2] * w)  # fmt: skip
         if cached or depth >= max_depth:
@@ -700,6 +707,7 @@ def li(scene, opts, aux, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index
             break
         prev_pdf = pdf
         prev_p = p
+        prev_n = ng
         # ---- Russian roulette (fallback paths only) ---------------------------------
         if depth >= rr_depth and not cached:
             q = max(0.05, 1.0 - max_component(beta))

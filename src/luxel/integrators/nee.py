@@ -1,10 +1,12 @@
 """Next-event estimation: the light-sampling half of direct lighting with MIS.
 
-Shared by ``direct`` and ``path``. One light is chosen in proportion to its power, one
-point or direction on it is sampled, and the contribution is weighted with Veach's power
-heuristic against the BSDF-sampling strategy that the caller also uses (Veach 1997,
-ch. 9; pbrt-v4 13.4, ``SampleLd``). The BSDF half is evaluated where a BSDF-sampled ray
-hits an emitter (:func:`emitter_mis_weight`).
+Shared by ``direct`` and ``path``. One light is chosen by the scene's light sampler
+(:func:`luxel.lights.select_light`: by what it may give the shading point, or by
+power), one point or direction on it is sampled, and the contribution is weighted
+with Veach's power heuristic against the BSDF-sampling strategy that the caller also
+uses (Veach 1997, ch. 9; pbrt-v4 13.4, ``SampleLd``). The BSDF half is evaluated where
+a BSDF-sampled ray hits an emitter (:func:`emitter_mis_weight`), with the selection
+probability the light sampler gives at the vertex the ray left.
 
 Shadow rays run between two offset points, as pbrt-v4's ``SpawnRayTo``: from the shading
 point pushed off its surface to the sampled point pushed off the light's surface, both
@@ -69,7 +71,7 @@ def light_sample(scene, p, ng, wo_local, s, t, n, bsdf, uc, u1, u2, mis):
     caller counts the other half); without, it stands alone (``irradiance_cache``'s
     gathers, which never count emission their BSDF would find).
     """
-    light, pmf = select_light(scene, uc)
+    light, pmf = select_light(scene, p, ng, uc)
     if light < 0 or pmf == 0.0:
         return (0.0, 0.0, 0.0)
     wi, Li, pdf, dist, is_delta, n_light = sample_li(scene, light, p, u1, u2)
@@ -112,16 +114,19 @@ def _occluded(scene, p, ng, wi, dist, n_light):
 
 
 @device
-def emitter_mis_weight(scene, light, prev_p, d, t, n_light, prev_pdf):
-    """Weight of emission found by a BSDF-sampled ray leaving ``prev_p`` along ``d``."""
-    light_pdf = light_pmf(scene, light) * area_pdf(scene, light, prev_p, d, t, n_light)
+def emitter_mis_weight(scene, light, prev_p, prev_n, d, t, n_light, prev_pdf):
+    """Weight of emission found by a BSDF-sampled ray leaving ``prev_p`` (geometric
+    normal ``prev_n``, as :func:`light_sample` was given there) along ``d``."""
+    pmf = light_pmf(scene, prev_p, prev_n, light)
+    light_pdf = pmf * area_pdf(scene, light, prev_p, d, t, n_light)
     return power_heuristic(prev_pdf, light_pdf)
 
 
 @device
-def env_mis_weight(scene, d, prev_pdf):
-    """Weight of environment light found by a BSDF-sampled ray escaping along ``d``."""
+def env_mis_weight(scene, prev_p, prev_n, d, prev_pdf):
+    """Weight of environment light found by a BSDF-sampled ray leaving ``prev_p``
+    (geometric normal ``prev_n``) and escaping along ``d``."""
     if scene.env_light < 0:
         return 1.0
-    light_pdf = light_pmf(scene, scene.env_light) * env_pdf(scene, d)
+    light_pdf = light_pmf(scene, prev_p, prev_n, scene.env_light) * env_pdf(scene, d)
     return power_heuristic(prev_pdf, light_pdf)

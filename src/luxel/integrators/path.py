@@ -90,6 +90,7 @@ def trace(scene, max_depth, rr_depth, min_depth, o, d, skind, seed, pixel, index
     specular = True  # last scattering was a delta lobe (or the camera)
     prev_pdf = 0.0  # BSDF pdf of the last direction, for MIS
     prev_p = o  # the vertex the current ray left from
+    prev_n = (0.0, 0.0, 0.0)  # its geometric normal (light selection at prev_p)
     depth = 0  # segments traced so far
     while True:
         t, prim, b1, b2 = intersect_closest(scene, o, d, 0.0, np.inf)
@@ -97,7 +98,11 @@ def trace(scene, max_depth, rr_depth, min_depth, o, d, skind, seed, pixel, index
         if prim < 0:
             Le = env_Le(scene, d)
             if depth + 1 >= min_depth and not is_black(Le):
-                w = 1.0 if specular else env_mis_weight(scene, d, prev_pdf)
+                w = (
+                    1.0
+                    if specular
+                    else env_mis_weight(scene, prev_p, prev_n, d, prev_pdf)
+                )
                 L = (
                     L[0] + beta[0] * Le[0] * w,
                     L[1] + beta[1] * Le[1] * w,
@@ -118,7 +123,9 @@ def trace(scene, max_depth, rr_depth, min_depth, o, d, skind, seed, pixel, index
                 if specular:
                     w = 1.0
                 else:
-                    w = emitter_mis_weight(scene, light, prev_p, d, t, ng, prev_pdf)
+                    w = emitter_mis_weight(
+                        scene, light, prev_p, prev_n, d, t, ng, prev_pdf
+                    )
                 L = (
                     L[0] + beta[0] * Le[0] * w,
                     L[1] + beta[1] * Le[1] * w,
@@ -144,6 +151,7 @@ def trace(scene, max_depth, rr_depth, min_depth, o, d, skind, seed, pixel, index
             break
         prev_pdf = pdf
         prev_p = p
+        prev_n = ng
         # ---- Russian roulette -------------------------------------------------------
         if depth >= rr_depth:
             q = max(0.05, 1.0 - max_component(beta))

@@ -31,6 +31,7 @@ __all__ = [
     "empty_scene_data",
     "MAT_PARAMS",
     "LIGHT_PARAMS",
+    "LIGHT_BVH_FLOATS",
     "CAMERA_PARAMS",
 ]
 
@@ -38,6 +39,8 @@ __all__ = [
 MAT_PARAMS = 16
 #: Width of one row of ``SceneData.light_params``.
 LIGHT_PARAMS = 16
+#: Width of one row of ``SceneData.light_bvh_nodes`` (:mod:`luxel.lights.light_bvh`).
+LIGHT_BVH_FLOATS = 13
 #: The ``n_light`` that ``sample_li`` returns for lights without a surface (points,
 #: directions, environments).
 NO_NORMAL = (0.0, 0.0, 0.0)
@@ -167,6 +170,21 @@ class SceneData(NamedTuple):
     light_cdf : (L + 1,) float64
         CDF of the light-selection distribution (proportional to power); ``light_cdf[0]``
         is 0 and ``light_cdf[L]`` is 1.
+    light_sampler : int
+        How lights are chosen: 0 by power (``light_cdf``), 1 by the BVH light sampler
+        (the next four fields; :mod:`luxel.lights.light_bvh`). ``compile_lights`` sets
+        it from the scene's ``light_sampler`` setting; a SceneData assembled by hand
+        without the BVH arrays keeps 0.
+    light_bvh_nodes : (N, LIGHT_BVH_FLOATS) float64
+        The light BVH's nodes, depth first from the root: bounds box, cone, power.
+    light_bvh_inodes : (N, 2) int32
+        Per node: its second child (interior) or its light (leaf), and 1 for a leaf.
+    light_bvh_bits : (L,) int64
+        Per light: its trail of child choices from the root (bit ``k`` set: the second
+        child at depth ``k``), -1 for a light chosen among the lights at infinity, -2
+        for a light never chosen (zero power).
+    light_infinite : (I,) int32
+        The lights at infinity (environments, directional lights), chosen apart.
     area_tris : (K,) int32
         Triangle ids of all area lights, grouped per light.
     area_cdf : (K,) float64
@@ -226,6 +244,11 @@ class SceneData(NamedTuple):
     light_params: np.ndarray
     light_iparams: np.ndarray
     light_cdf: np.ndarray
+    light_sampler: int
+    light_bvh_nodes: np.ndarray
+    light_bvh_inodes: np.ndarray
+    light_bvh_bits: np.ndarray
+    light_infinite: np.ndarray
     area_tris: np.ndarray
     area_cdf: np.ndarray
     env_light: int
@@ -301,6 +324,11 @@ def empty_scene_data(*, geom: Geometry | None = None, **fields) -> SceneData:
         light_params=np.zeros((0, LIGHT_PARAMS)),
         light_iparams=np.zeros((0, 4), np.int32),
         light_cdf=np.zeros(1),
+        light_sampler=0,
+        light_bvh_nodes=np.zeros((0, LIGHT_BVH_FLOATS)),
+        light_bvh_inodes=np.zeros((0, 2), np.int32),
+        light_bvh_bits=np.zeros(0, np.int64),
+        light_infinite=np.zeros(0, np.int32),
         area_tris=np.zeros(0, np.int32),
         area_cdf=np.zeros(0),
         env_light=-1,

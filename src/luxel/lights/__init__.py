@@ -18,7 +18,9 @@ functions); :mod:`luxel.lights.light` holds the registry :data:`LIGHTS`, the com
 :func:`compile_lights` and the kernel entry points the integrators call (their tag
 chains generated from the registry). A scene holds at most one environment (constant or
 image); directional lights are delta lights at infinity, not environments. A new light
-is one module plus its import below.
+is one module plus its import below. :mod:`.light_bvh` is the BVH light sampler
+(the default ``light_sampler``), which chooses a light by what it may contribute at the
+shading point.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from luxel.lights.constant import LIGHT_CONSTANT, ConstantEnvironment
 from luxel.lights.directional import LIGHT_DIRECTIONAL, DirectionalLight
 from luxel.lights.envmap import LIGHT_ENVMAP, ImageEnvironment
 from luxel.lights.light import (
+    LIGHT_SAMPLERS,
     LIGHTS,
     area_Le,
     area_pdf,
@@ -50,6 +53,7 @@ __all__ = [
     "LIGHT_DIRECTIONAL",
     "LIGHT_SPOT",
     "LIGHTS",
+    "LIGHT_SAMPLERS",
     "AreaLight",
     "PointLight",
     "ConstantEnvironment",

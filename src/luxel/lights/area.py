@@ -30,6 +30,15 @@ Sampling (pbrt-v4 sections 6.2.4, 6.5.4, 12.2)
 
 Power (for light selection): ``pi * A * luminance(L)``, twice that when two-sided.
 
+Bounds (BVH light sampler, :mod:`luxel.lights.light_bvh`): the shape as a whole, as
+:func:`area_light_sample_li` picks its triangles by area over the whole shape and
+:func:`area_light_pdf` does not depend on the triangle. A mesh's box holds its
+triangles, ``phi = 4 pi A luminance(L)`` (``A L`` bounds its radiant intensity) and its
+cone holds every triangle's emitting normal (both orientations of a triangle whose
+vertex normals disagree about its side; every direction if the shape's flags are not
+known); ``theta_e = pi / 2``. A sphere emits into every direction with intensity
+``pi r^2 L``.
+
 Row layout (``LAYOUT``)
     ``light_params``: ``RADIANCE`` radiance times scale (3), ``TWOSIDED`` 1.0 if
     two-sided else 0.0, ``AREA`` total area ``A``, ``POWER``. ``light_iparams``:
@@ -48,6 +57,7 @@ from luxel.errors import LuxelError
 from luxel.kernel.registry import Layout, Param
 from luxel.kernel.scene_data import LIGHT_PARAMS, Geometry
 from luxel.lights.light import CompiledLight, LightContext, register_light
+from luxel.lights.light_bvh import LightBounds
 from luxel.lights.validation import nonnegative, vec3
 from luxel.shapes.interaction import FLAG_FLIP_NORMALS, FLAG_HAS_NORMALS
 from luxel.util.color import luminance
@@ -73,6 +83,7 @@ __all__ = [
     "LAYOUT",
     "LIGHT_AREA",
     "AreaLight",
+    "area_bounds",
     "compile_area",
     "area_light_sample_li",
     "area_light_pdf",
@@ -180,6 +191,61 @@ def compile_area(
     params[POWER] = power
     iparams = np.array([light.shape, first, tris.size, sphere], np.int32)
     return params, iparams, power, tris, ends
+
+
+def area_bounds(
+    light: AreaLight, geom: Geometry, shape_flags: np.ndarray | None
+) -> LightBounds:
+    """Bounds of area light ``light`` for the BVH light sampler (module docstring).
+
+    ``shape_flags`` orients one-sided meshes (``None``: every direction is allowed).
+    """
+    L = np.array(light.radiance) * light.scale
+    lum = float(luminance(L))
+    spheres = np.flatnonzero(np.asarray(geom.sph_shape) == light.shape)
+    if spheres.size:
+        c = np.asarray(geom.sph_center[spheres[0]], np.float64)
+        r = float(geom.sph_radius[spheres[0]])
+        return LightBounds(
+            lo=tuple(c - r), hi=tuple(c + r), phi=4.0 * math.pi * math.pi * r * r * lum
+        )
+    tris = np.flatnonzero(np.asarray(geom.tri_shape) == light.shape)
+    p0 = np.asarray(geom.tri_p0, np.float64)[tris]
+    e1 = np.asarray(geom.tri_e1, np.float64)[tris]
+    e2 = np.asarray(geom.tri_e2, np.float64)[tris]
+    corners = np.concatenate([p0, p0 + e1, p0 + e2])
+    lo, hi = corners.min(axis=0), corners.max(axis=0)
+    cross_n = np.cross(e1, e2)
+    area = float(0.5 * np.linalg.norm(cross_n, axis=1).sum())
+    phi = 4.0 * math.pi * area * lum
+    if shape_flags is None or light.shape >= len(shape_flags):
+        return LightBounds(lo=tuple(lo), hi=tuple(hi), phi=phi, twosided=light.twosided)
+    flags = int(shape_flags[light.shape])
+    lengths = np.linalg.norm(cross_n, axis=1, keepdims=True)
+    ng = cross_n / np.where(lengths > 0.0, lengths, 1.0)
+    # The emitting side, as _sample_triangles orients it: ng follows the interpolated
+    # normal, which keeps one side over the triangle when all three vertices agree.
+    normals = [ng]
+    if flags & FLAG_HAS_NORMALS and geom.tri_n.shape[0]:
+        sides = np.einsum("tvk,tk->tv", np.asarray(geom.tri_n, np.float64)[tris], ng)
+        normals = [ng[np.all(sides >= 0.0, axis=1)], -ng[np.all(sides <= 0.0, axis=1)]]
+        mixed = ~(np.all(sides >= 0.0, axis=1) | np.all(sides <= 0.0, axis=1))
+        normals += [ng[mixed], -ng[mixed]]
+    n = np.concatenate(normals)
+    if flags & FLAG_FLIP_NORMALS:
+        n = -n
+    mean = n.sum(axis=0)
+    norm = float(np.linalg.norm(mean))
+    if norm < 1e-9 * len(n):
+        return LightBounds(lo=tuple(lo), hi=tuple(hi), phi=phi, twosided=light.twosided)
+    w = mean / norm
+    cos_o = float(np.clip((n @ w).min(), -1.0, 1.0))
+    # A hair wider than the normals' spread, for rounding in the kernel's angles.
+    theta_o = min(math.acos(cos_o) + 1e-6, math.pi)
+    return LightBounds(
+        lo=tuple(lo), hi=tuple(hi), phi=phi, w=tuple(w), theta_o=theta_o,
+        twosided=light.twosided,
+    )  # fmt: skip
 
 
 # ---- Kernel side ---------------------------------------------------------------------
@@ -373,7 +439,9 @@ def area_light_Le(scene, light, n_light, w):
 def _compile(light: AreaLight, ctx: LightContext) -> CompiledLight:
     params, iparams, power, tris, ends = compile_area(light, ctx.geom,
                                                       ctx.first_area_tri)  # fmt: skip
-    return CompiledLight(params, iparams, power, area_tris=tris, area_cdf=ends)
+    bounds = area_bounds(light, ctx.geom, ctx.shape_flags)
+    return CompiledLight(params, iparams, power, area_tris=tris, area_cdf=ends,
+                         bounds=bounds)  # fmt: skip
 
 
 LIGHT_AREA = register_light(

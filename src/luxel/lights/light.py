@@ -17,12 +17,18 @@ role           kernel slots (all take the scene and the light index first)
 common to every light. ``compile(light, ctx) -> CompiledLight`` turns the Python object
 into its rows (:class:`LightContext` gives it the scene's geometry and radius).
 
-Light selection (pbrt-v4 12.6, power light sampler)
-    A light is chosen with probability proportional to its power (each module says how
-    it computes its own). If every light has zero power the choice is uniform.
+Light selection (pbrt-v4 12.6; the scene setting ``light_sampler``)
+    ``"bvh"`` (the default): by how much a light may light the shading point, through
+    a BVH over the lights' bounds, lights at infinity chosen apart
+    (:mod:`luxel.lights.light_bvh`; each light's ``compile`` gives its
+    :class:`~luxel.lights.light_bvh.LightBounds`, or none for a light at infinity).
+    ``"power"``: with probability proportional to its power (each module says how it
+    computes its own), wherever the point is; if every light has zero power the choice
+    is uniform. The choice is compiled into ``SceneData.light_sampler``.
 
 Kernel side (the integrators call exactly these)
-    ``select_light(scene, u) -> (light, pmf)``, ``light_pmf(scene, light)``,
+    ``select_light(scene, p, n, u) -> (light, pmf)``, ``light_pmf(scene, p, n, light)``
+    (``p`` the shading point, ``n`` its geometric normal or ``(0, 0, 0)``),
     ``sample_li(scene, light, p, u1, u2)``, ``area_pdf(scene, light, p, wi, t, n_light)``,
     ``area_Le(scene, light, n_light, w)``, ``env_Le(scene, d)``, ``env_pdf(scene, d)``.
     Pdfs are per unit solid angle and never include the selection pmf; a returned pdf of
@@ -44,11 +50,18 @@ from numba.extending import overload
 from luxel.errors import LuxelError
 from luxel.kernel.registry import Layout, Registry
 from luxel.kernel.scene_data import LIGHT_PARAMS, Geometry, empty_scene_data
+from luxel.lights.light_bvh import (
+    LightBounds,
+    build_light_bvh,
+    bvh_light_pmf,
+    bvh_select_light,
+)
 from luxel.util.distribution import build_cdf, discrete_pmf, sample_discrete
 from luxel.util.jit import FASTMATH, device
 
 __all__ = [
     "LIGHTS",
+    "LIGHT_SAMPLERS",
     "ROLES",
     "CompiledLight",
     "LightContext",
@@ -71,6 +84,11 @@ LIGHTS = Registry(
     required=("sample_li",),
 )
 
+#: The light samplers, by setting name; the value is ``SceneData.light_sampler``.
+LIGHT_SAMPLERS: dict[str, int] = {"power": 0, "bvh": 1}
+_POWER = 0
+_BVH = 1
+
 ROLES: dict[str, tuple[str, ...]] = {
     "area": ("sample_li", "surface_Le", "surface_pdf"),
     "environment": ("sample_li", "Le", "pdf"),
@@ -90,11 +108,15 @@ class LightContext:
         Radius of the scene's bounding sphere (powers of lights at infinity).
     first_area_tri : int
         Where this light's triangles would start in ``SceneData.area_tris``.
+    shape_flags : (NS,) int32, optional
+        The shapes' flags (``SceneData.shape_flags``), which orient one-sided
+        emitters; ``None``: unknown (bounds then allow both sides).
     """
 
     geom: Geometry
     scene_radius: float
     first_area_tri: int
+    shape_flags: np.ndarray | None = None
 
 
 @dataclass
@@ -111,6 +133,9 @@ class CompiledLight:
         An area light's triangles and running area CDF (``SceneData.area_*``).
     fields : dict
         Other ``SceneData`` fields it sets (an environment map's image and CDFs).
+    bounds : LightBounds, optional
+        Where it may emit, for the BVH light sampler; ``None`` for a light at infinity
+        (environments, directions), which that sampler chooses apart.
     """
 
     params: np.ndarray
@@ -119,6 +144,7 @@ class CompiledLight:
     area_tris: np.ndarray | None = None
     area_cdf: np.ndarray | None = None
     fields: dict[str, Any] = field(default_factory=dict)
+    bounds: LightBounds | None = None
 
 
 def register_light(
@@ -155,6 +181,8 @@ def compile_lights(
     scene_radius: float,
     *,
     n_shapes: int | None = None,
+    shape_flags: np.ndarray | None = None,
+    light_sampler: str = "bvh",
 ) -> dict[str, Any]:
     """The light fields of :class:`~luxel.kernel.scene_data.SceneData`.
 
@@ -171,21 +199,30 @@ def compile_lights(
     n_shapes : int, optional
         Number of shapes; when given, the result also holds ``shape_light``
         ((n_shapes,) int32, the light index of each emitting shape, else -1).
+    shape_flags : (NS,) int32, optional
+        The shapes' flags, which orient one-sided emitters' bounds.
+    light_sampler : str
+        ``"bvh"`` or ``"power"`` (module docstring).
 
     Returns
     -------
     dict
         ``light_type``, ``light_params``, ``light_iparams``, ``light_cdf``,
-        ``area_tris``, ``area_cdf``, ``env_light``, ``env_image``, ``env_marginal_cdf``,
-        ``env_conditional_cdf``, ``env_func_int`` (and ``shape_light``), with the dtypes
-        and shapes of SceneData.
+        ``light_sampler``, ``light_bvh_nodes``, ``light_bvh_inodes``,
+        ``light_bvh_bits``, ``light_infinite``, ``area_tris``, ``area_cdf``,
+        ``env_light``, ``env_image``, ``env_marginal_cdf``, ``env_conditional_cdf``,
+        ``env_func_int`` (and ``shape_light``), with the dtypes and shapes of SceneData.
 
     Raises
     ------
     LuxelError
-        An unknown light object, two environments, two lights on one shape, a
-        zero-area emitter, or an emitting shape outside ``n_shapes``.
+        An unknown light object or light sampler, two environments, two lights on one
+        shape, a zero-area emitter, or an emitting shape outside ``n_shapes``.
     """
+    if light_sampler not in LIGHT_SAMPLERS:
+        raise LuxelError(
+            f"unknown light sampler {light_sampler!r} (use {', '.join(LIGHT_SAMPLERS)})"
+        )
     del scene_center  # environments are at infinity
     radius = float(scene_radius)
     if not math.isfinite(radius) or radius < 0.0:
@@ -207,6 +244,7 @@ def compile_lights(
     ends: list[np.ndarray] = []
     first = 0
     shape_owner: dict[int, int] = {}
+    bounds: list[LightBounds | None] = []
     for i, light in enumerate(lights):
         try:
             plugin = LIGHTS.of(light)
@@ -224,8 +262,10 @@ def compile_lights(
             if fields["env_light"] >= 0:
                 raise LuxelError("more than one environment light", element=f"light {i}")
             fields["env_light"] = i
-        out = plugin.traits["compile"](light, LightContext(geom, radius, first))
+        ctx = LightContext(geom, radius, first, shape_flags)
+        out = plugin.traits["compile"](light, ctx)
         params[i], iparams[i], power[i] = out.params, out.iparams, out.power
+        bounds.append(out.bounds)
         if out.area_tris is not None:
             tris.append(out.area_tris)
             ends.append(out.area_cdf)
@@ -240,6 +280,8 @@ def compile_lights(
         light_params=params,
         light_iparams=iparams,
         light_cdf=cdf,
+        light_sampler=LIGHT_SAMPLERS[light_sampler],
+        **build_light_bvh(bounds, power),
         area_tris=np.concatenate(tris).astype(np.int32)
         if tris
         else np.zeros(0, np.int32),
@@ -261,17 +303,28 @@ def compile_lights(
 
 
 @device
-def select_light(scene, u):
-    """A light chosen proportionally to power: ``(light, pmf)``; ``(-1, 0.0)`` if none."""
+def select_light(scene, p, n, u):
+    """A light for shading point ``p`` with geometric normal ``n`` (``(0, 0, 0)``: no
+    surface) from the uniform number ``u``, by the scene's light sampler:
+    ``(light, pmf)``; ``(-1, 0.0)`` if no light can light ``p``."""
     if scene.light_type.shape[0] == 0:
         return -1, 0.0
+    if scene.light_sampler == _BVH:
+        return bvh_select_light(scene.light_bvh_nodes, scene.light_bvh_inodes,
+                                scene.light_infinite, p, n, u)  # fmt: skip
     i, pmf, _ = sample_discrete(scene.light_cdf, u)
     return i, pmf
 
 
 @device
-def light_pmf(scene, light):
-    """Probability that :func:`select_light` returns ``light`` (0 for -1)."""
+def light_pmf(scene, p, n, light):
+    """Probability that :func:`select_light` returns ``light`` at ``p`` (0 for -1)."""
+    if light < 0:
+        return 0.0
+    if scene.light_sampler == _BVH:
+        return bvh_light_pmf(scene.light_bvh_nodes, scene.light_bvh_inodes,
+                             scene.light_infinite, scene.light_bvh_bits, p, n,
+                             light)  # fmt: skip
     return discrete_pmf(scene.light_cdf, light)
 
 

@@ -15,7 +15,8 @@ with ``is_delta`` True (the caller does not apply MIS to it).
 
 Example: ``PointLight(position=(0, 4, 0), intensity=(10, 10, 10))``.
 
-Power (for light selection): ``4 pi luminance(I)`` (pbrt-v4 12.1).
+Power (for light selection): ``4 pi luminance(I)`` (pbrt-v4 12.1); its bounds for the
+BVH light sampler are the point, ``phi`` that power and every direction.
 
 Row layout (``LAYOUT``)
     ``light_params``: ``POSITION`` (3), ``INTENSITY`` intensity times scale (3),
@@ -32,6 +33,7 @@ import numpy as np
 from luxel.kernel.registry import Layout, Param
 from luxel.kernel.scene_data import LIGHT_PARAMS, NO_NORMAL
 from luxel.lights.light import CompiledLight, LightContext, register_light
+from luxel.lights.light_bvh import LightBounds
 from luxel.lights.validation import nonnegative, vec3
 from luxel.util.color import luminance
 from luxel.util.jit import device
@@ -41,6 +43,7 @@ __all__ = [
     "LIGHT_POINT",
     "PointLight",
     "compile_point",
+    "point_bounds",
     "point_light_sample_li",
 ]
 
@@ -120,8 +123,14 @@ def point_light_sample_li(scene, light, p, u1, u2):
     )
 
 
+def point_bounds(light: PointLight) -> LightBounds:
+    """The point, ``4 pi luminance(I)``, every direction (:mod:`.light_bvh`)."""
+    lum = float(luminance(np.array(light.intensity) * light.scale))
+    return LightBounds(lo=light.position, hi=light.position, phi=4.0 * math.pi * lum)
+
+
 def _compile(light: PointLight, ctx: LightContext) -> CompiledLight:
-    return CompiledLight(*compile_point(light))
+    return CompiledLight(*compile_point(light), bounds=point_bounds(light))
 
 
 LIGHT_POINT = register_light(

@@ -56,6 +56,7 @@ from luxel.kernel.registry import Layout, Param
 from luxel.kernel.scene_data import LIGHT_PARAMS
 from luxel.lights import point
 from luxel.lights.light import CompiledLight, LightContext, register_light
+from luxel.lights.light_bvh import LightBounds
 from luxel.lights.point import point_light_sample_li
 from luxel.lights.validation import nonnegative, unit_vector, vec3
 from luxel.util.color import luminance
@@ -66,6 +67,7 @@ __all__ = [
     "LIGHT_SPOT",
     "SpotLight",
     "compile_spot",
+    "spot_bounds",
     "spot_light_sample_li",
     "smoothstep",
 ]
@@ -179,8 +181,21 @@ def spot_light_sample_li(scene, light, p, u1, u2):
     return wi, (Li[0] * k, Li[1] * k, Li[2] * k), pdf, dist, is_delta, n_light
 
 
+def spot_bounds(light: SpotLight) -> LightBounds:
+    """The point and the cone (:mod:`.light_bvh`): normals within ``falloff_start`` of
+    the axis, emission ``cone_angle - falloff_start`` past them; ``phi`` is a point
+    light's ``4 pi luminance(I)``, the cone doing the rest (pbrt-v4 12.6.3)."""
+    lum = float(luminance(np.array(light.intensity) * light.scale))
+    start = math.radians(light.falloff_start)
+    end = math.radians(light.cone_angle)
+    return LightBounds(
+        lo=light.position, hi=light.position, phi=4.0 * math.pi * lum,
+        w=light.direction, theta_o=start, theta_e=end - start + 1e-6,
+    )  # fmt: skip
+
+
 def _compile(light: SpotLight, ctx: LightContext) -> CompiledLight:
-    return CompiledLight(*compile_spot(light))
+    return CompiledLight(*compile_spot(light), bounds=spot_bounds(light))
 
 
 LIGHT_SPOT = register_light(

@@ -139,7 +139,10 @@ def compile_scene(scene: Scene) -> SceneData:
             )
     lights.extend(scene.lights)
     try:
-        light_fields = compile_lights(lights, geom, center, radius)
+        light_fields = compile_lights(
+            lights, geom, center, radius, shape_flags=shape_flags,
+            light_sampler=scene.settings.light_sampler,
+        )  # fmt: skip
     except LuxelError as err:
         if err.file is None:
             raise LuxelError(err.problem, file=where, element=err.element) from None

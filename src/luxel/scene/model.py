@@ -126,6 +126,9 @@ class RenderSettings:
     integrator: str = "path"
     integrator_options: dict[str, Any] = field(default_factory=dict)
     sampler: str = "independent"
+    #: How next-event estimation chooses a light: ``"bvh"`` (by what each may
+    #: contribute at the shading point) or ``"power"`` (``luxel.lights.light``).
+    light_sampler: str = "bvh"
     spp: int = 16
     seed: int = 0
     exposure: float = 0.0

@@ -76,18 +76,33 @@ def _env_many(scene, d):
 
 
 @numba.njit
-def _select_many(scene, u):
-    n = u.shape[0]
-    light = np.empty(n, np.int64)
-    pmf = np.empty(n)
-    for i in range(n):
-        light[i], pmf[i] = select_light(scene, u[i])
+def _select_at(scene, p, n, u):
+    m = u.shape[0]
+    light = np.empty(m, np.int64)
+    pmf = np.empty(m)
+    pt = (p[0], p[1], p[2])
+    nt = (n[0], n[1], n[2])
+    for i in range(m):
+        light[i], pmf[i] = select_light(scene, pt, nt, u[i])
     return light, pmf
 
 
 @numba.njit
-def _pmf(scene, light):
-    return light_pmf(scene, light)
+def _pmf_at(scene, p, n, light):
+    return light_pmf(scene, (p[0], p[1], p[2]), (n[0], n[1], n[2]), light)
+
+
+_ORIGIN = np.zeros(3)
+
+
+def _select_many(scene, u, p=_ORIGIN, n=_ORIGIN):
+    """``select_light`` at point ``p`` with normal ``n`` for each of ``u``."""
+    return _select_at(scene, np.asarray(p, np.float64), np.asarray(n, np.float64), u)
+
+
+def _pmf(scene, light, p=_ORIGIN, n=_ORIGIN):
+    """``light_pmf`` at point ``p`` with normal ``n``."""
+    return _pmf_at(scene, np.asarray(p, np.float64), np.asarray(n, np.float64), light)
 
 
 def sphere_geometry(center, radius):
@@ -130,11 +145,15 @@ def quad_triangles(c):
     return np.array([[c[0], c[1], c[2]], [c[0], c[2], c[3]]])
 
 
-def make_scene(lights, geom, *, n_shapes=1, flags=None, radius=1.0):
+def make_scene(lights, geom, *, n_shapes=1, flags=None, radius=1.0, light_sampler="bvh"):
     """SceneData holding ``lights`` over ``geom``."""
-    fields = compile_lights(lights, geom, np.zeros(3), radius, n_shapes=n_shapes)
     shape_flags = np.zeros(n_shapes, np.int32) if flags is None else np.asarray(flags)
-    return empty_scene_data(geom=geom, shape_flags=shape_flags.astype(np.int32), **fields)
+    shape_flags = shape_flags.astype(np.int32)
+    fields = compile_lights(
+        lights, geom, np.zeros(3), radius, n_shapes=n_shapes, shape_flags=shape_flags,
+        light_sampler=light_sampler,
+    )  # fmt: skip
+    return empty_scene_data(geom=geom, shape_flags=shape_flags, **fields)
 
 
 @pytest.fixture(scope="session")

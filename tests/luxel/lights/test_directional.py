@@ -102,7 +102,9 @@ def test_selection_pmf_follows_power(lk):
             * ((1 - c_start) + (c_start - c_end) / 2),
         ]
     )
-    scene = lk.make_scene(lights, empty_geometry(), n_shapes=0, radius=radius)
+    scene = lk.make_scene(
+        lights, empty_geometry(), n_shapes=0, radius=radius, light_sampler="power"
+    )
     expected = power / power.sum()
     got = np.array([lk.pmf(scene, i) for i in range(3)])
     np.testing.assert_allclose(got, expected, rtol=1e-12)
@@ -119,6 +121,7 @@ def test_zero_radius_scene_gives_zero_power(lk):
         empty_geometry(),
         n_shapes=0,
         radius=0.0,
+        light_sampler="power",
     )
     assert lk.pmf(scene, 0) == 0.0 and lk.pmf(scene, 1) == 1.0
 

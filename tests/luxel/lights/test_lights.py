@@ -56,7 +56,8 @@ def _mixed(lk):
             np.pi * 4.0 * np.pi * radius**2 * _lum((0.1, 0.1, 0.2)),
         ]
     )
-    return lk.make_scene(lights, geom, n_shapes=2, radius=radius), power
+    scene = lk.make_scene(lights, geom, n_shapes=2, radius=radius, light_sampler="power")
+    return scene, power
 
 
 def test_registry_and_tags():

@@ -27,7 +27,7 @@ from luxel.integrators import INTEGRATORS
 from luxel.io.access import admit, once, resolved
 from luxel.io.images import read_image
 from luxel.io.meshes import load_mesh
-from luxel.lights import LIGHTS, ImageEnvironment
+from luxel.lights import LIGHT_SAMPLERS, LIGHTS, ImageEnvironment
 from luxel.materials import MATERIALS, Diffuse, make_material
 from luxel.samplers import SAMPLERS
 from luxel.scene.model import MaterialEntry, RenderSettings, Scene, Shape
@@ -612,6 +612,13 @@ def scene_from_dict(
         raise integ.error(
             f"unknown integrator {settings.integrator!r} (use {', '.join(INTEGRATORS)})",
             "type",
+        )
+    settings.light_sampler = integ.string("light_sampler", "bvh")
+    if settings.light_sampler not in LIGHT_SAMPLERS:
+        raise integ.error(
+            f"unknown light sampler {settings.light_sampler!r} "
+            f"(use {', '.join(LIGHT_SAMPLERS)})",
+            "light_sampler",
         )
     options = integ.rest()
     known = INTEGRATORS[settings.integrator].OPTIONS

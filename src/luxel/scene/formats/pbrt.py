@@ -54,7 +54,7 @@ from luxel.film.filters import make_filter
 from luxel.io.access import admit, once, resolved
 from luxel.io.images import read_image
 from luxel.io.meshes import load_mesh
-from luxel.lights import ConstantEnvironment, ImageEnvironment, PointLight
+from luxel.lights import LIGHT_SAMPLERS, ConstantEnvironment, ImageEnvironment, PointLight
 from luxel.materials import BlinnPhong, Conductor, Dielectric, Diffuse
 from luxel.materials.conductor import METALS
 from luxel.scene.formats.pbrt_tokens import Token, tokenize
@@ -1025,7 +1025,9 @@ class _Loader:
             name = "path"
             options: dict[str, Any] = {"max_depth": p.integer("maxdepth", 5) + 1}
             p.boolean("regularize", False)
-            p.string("lightsampler", "bvh")
+            self.settings.light_sampler = self._light_sampler(
+                d, p.string("lightsampler", "bvh")
+            )
         elif kind in ("simplepath", "randomwalk"):
             name = "randomwalk"
             options = {"max_depth": p.integer("maxdepth", 5) + 1}
@@ -1040,6 +1042,15 @@ class _Loader:
         self.settings.integrator = name
         self.settings.integrator_options = options
         p.unused()
+
+    def _light_sampler(self, d: Directive, kind: str) -> str:
+        """luxel's light sampler for pbrt-v4's ``lightsampler`` (its default "bvh")."""
+        if kind in LIGHT_SAMPLERS:
+            return kind
+        if kind == "uniform":
+            self._warn(d, 'lightsampler "uniform" rendered with "power"')
+            return "power"
+        raise self._error(d, f"unsupported lightsampler {kind!r}")
 
     # ---- Materials and textures ----------------------------------------------------
 
