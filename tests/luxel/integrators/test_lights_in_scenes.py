@@ -97,7 +97,8 @@ def luminance(rgb) -> float:
 
 
 def test_two_point_lights_are_chosen_by_power():
-    """One light is sampled per vertex: unbiased for E1 + E2, with the documented pmf.
+    """One light is sampled per vertex: unbiased for E1 + E2, with the power sampler's
+    documented pmf.
 
     Each sample picks light i with pmf p_i proportional to its power 4 pi lum(I_i) and
     returns E_i / (pi p_i): a two-valued estimator whose variance is known exactly, so
@@ -108,7 +109,9 @@ def test_two_point_lights_are_chosen_by_power():
         {"type": "point", "position": [-1.0, 0.6, 0.5], "intensity": 0.5, "scale": 2.0},
     ]
     n = 256
-    image = luxel.render(floor_scene(lights), spp=n, integrator="direct", seed=2)
+    image = luxel.render(
+        floor_scene(lights), spp=n, integrator="direct", seed=2, light_sampler="power"
+    )
     points = floor_hits()
     L1 = point_radiance(points, [0.7, 1.3, -0.4], [3.0, 2.0, 5.0])
     L2 = point_radiance(points, [-1.0, 0.6, 0.5], [1.0, 1.0, 1.0])
