@@ -1,7 +1,7 @@
 """Equal-spp error of light selection (issue 16, item 3): luxel's ``power`` and ``bvh``
 light samplers against Mitsuba 3, on the same Mitsuba 3 XML files.
 
-Two scenes, written by this script into ``--out`` (default ``benchmarks/out/lights``):
+Two scenes, written by this script into ``--out`` (default ``out/lights``, git-ignored):
 
 ``env_sphere``
     A small sphere light (r 0.1), a dim ``constant`` environment (0.05), a diffuse floor
@@ -29,7 +29,7 @@ it). Then the ratios luxel/Mitsuba (target <= 1 with ``bvh``).
 Usage::
 
     python benchmarks/bench_light_sampling.py [--spp 256] [--ref-spp 4096]
-        [--resolution 128] [--variant scalar_rgb] [--out benchmarks/out/lights]
+        [--resolution 128] [--variant scalar_rgb] [--out out/lights]
 """
 
 from __future__ import annotations
@@ -154,7 +154,7 @@ def main() -> None:
     parser.add_argument("--ref-spp", type=int, default=4096)
     parser.add_argument("--resolution", type=int, default=128)
     parser.add_argument("--variant", default="scalar_rgb", help="Mitsuba variant")
-    parser.add_argument("--out", type=Path, default=Path("benchmarks/out/lights"))
+    parser.add_argument("--out", type=Path, default=Path("out/lights"))
     parser.add_argument("--no-mitsuba", action="store_true")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)

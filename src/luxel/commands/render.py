@@ -35,6 +35,7 @@ __all__ = ["IMAGE_OPTIONS", "add_parser", "image_argv", "run"]
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """The ``render`` subcommand's parser."""
     from luxel.integrators import INTEGRATORS, options_help
+    from luxel.lights import LIGHT_SAMPLERS
     from luxel.samplers import SAMPLERS
 
     r = subparsers.add_parser(
@@ -87,6 +88,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         choices=sorted(SAMPLERS),
         default=None,
         help="sample generator; default: the scene's",
+    )
+    r.add_argument(
+        "--light-sampler",
+        choices=sorted(LIGHT_SAMPLERS),
+        default=None,
+        help="how a light is chosen for next-event estimation: bvh (by what it may "
+        "give the shading point) or power; default: the scene's (bvh)",
     )
     r.add_argument(
         "--resolution",
@@ -545,6 +553,7 @@ def run(args: argparse.Namespace) -> int:
             max_depth=args.max_depth,
             seed=args.seed,
             sampler=args.sampler,
+            light_sampler=args.light_sampler,
             resolution=args.resolution,
             crop=args.crop,
             pixel=args.pixel,

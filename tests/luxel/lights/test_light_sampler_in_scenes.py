@@ -48,7 +48,12 @@ def env_and_small_lights():
     shapes = [
         _emitting_sphere((0.8, 1.5, 0.3), 0.08, (80.0, 70.0, 60.0)),
         _emitting_sphere((-1.0, 0.8, -0.5), 0.05, (40.0, 60.0, 90.0)),
-        {"type": "sphere", "center": [0.0, 0.5, 0.0], "radius": 0.5, "material": "glossy"},
+        {
+            "type": "sphere",
+            "center": [0.0, 0.5, 0.0],
+            "radius": 0.5,
+            "material": "glossy",
+        },
     ]
     return _scene(shapes, [{"type": "constant", "radiance": 0.2},
                            {"type": "point", "position": [-0.5, 2.0, 1.0],
