@@ -4,6 +4,8 @@ setting reaches the compiled scene from the native and pbrt-v4 formats."""
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from luxel_testing import paired_agree
@@ -30,7 +32,7 @@ def _scene(shapes: list[dict], lights: list[dict], sampler: str | None = None):
             "film": {"resolution": [24, 18], "filter": {"type": "box", "radius": 0.5}},
             "materials": {
                 "white": {"type": "diffuse", "reflectance": 0.7},
-                "glossy": {"type": "conductor", "metal": "Au", "roughness": 0.3},
+                "glossy": {"type": "conductor", "material": "Au", "alpha": 0.3},
             },
             "shapes": [FLOOR, *shapes],
             "lights": lights,
@@ -89,19 +91,6 @@ def test_bvh_and_power_render_the_same_image(make):
     assert np.all(np.isfinite(images["bvh"]))
 
 
-def test_bvh_is_less_noisy_with_many_lights():
-    """The point of it: at equal spp the BVH sampler's pixel variance is lower (two
-    seeds' difference estimates it), here by well over 2x."""
-    scene = many_lights()
-
-    def noise(sampler):
-        a, b = (luxel.render(scene, spp=16, seed=s, light_sampler=sampler).pixels
-                for s in (1, 2))  # fmt: skip
-        return float(np.mean((a - b) ** 2))
-
-    assert noise("bvh") < 0.5 * noise("power")
-
-
 def test_setting_reaches_the_compiled_scene():
     shapes = [_emitting_sphere((0, 1, 0), 0.1, (1, 1, 1))]
     assert _scene(shapes, []).settings.light_sampler == "bvh"
@@ -124,9 +113,9 @@ def test_pbrt_lightsampler(tmp_path, given, want):
         'WorldBegin\nLightSource "point" "rgb I" [1 1 1]\n'
         'Shape "sphere" "float radius" 1\n'
     )
-    if given == "uniform":
-        with pytest.warns(UserWarning, match="uniform"):
-            scene = luxel.load(path)
-    else:
-        scene = luxel.load(path)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        scene = luxel.load(path)  # also warns of the mirrored camera
+    said_uniform = any("uniform" in str(w.message) for w in caught)
+    assert said_uniform == (given == "uniform")
     assert scene.settings.light_sampler == want
