@@ -341,6 +341,9 @@ def test_kernels_stay_valid_python():
         assert done.returncode == 0, done.stderr
         nojit = np.load(out)
     options = {"m": 2, "n": 3, "prepass": 2, "max_bounces": 2}
+    # Without the JIT the rays are luxel's BVH's (Embree is called from compiled code
+    # only); the cache's choices follow the hits to the last bit, so compare like with
+    # like.
     jit = luxel.render(luxel.load(), integrator="irradiance_cache", spp=1,
-                       resolution=(4, 4), options=options)  # fmt: skip
+                       resolution=(4, 4), options=options, accel="bvh")  # fmt: skip
     np.testing.assert_allclose(nojit, jit.pixels, rtol=1e-4, atol=1e-6)
