@@ -1,9 +1,13 @@
 """Benchmark the BVH: build time, SAH cost, memory, and ray throughput on ~1M triangles.
 
 Run ``python benchmarks/bench_bvh.py [--level 8] [--rays 1048576] [--embree] [--box]``; it
-prints one line per figure. With ``--embree`` (``pip install "luxel[peers]"``) Embree 4,
-through ``embreex``, builds and traces the same mesh and rays in the same run, and each
-figure gets a ratio line (issue targets: rays >= 0.6x Embree's, build <= 1.5x).
+prints one line per figure. Every ray figure is measured for both of luxel's backends:
+``bvh`` (its own BVH) and ``embree`` (Embree 4 called from inside luxel's kernels,
+:mod:`luxel.accel.embree`), with the share of rays on which they agree. With
+``--embree`` Embree 4 through ``embreex``'s own batch call builds and traces the same
+mesh and rays in the same run as the peer, and each figure gets a ratio line (issue 16
+target: luxel's rays >= 1.0x Embree's own). ``--box``: the bundled Cornell box (36
+triangles) and incoherent rays from inside it instead of the icosphere.
 
 Scene
     A displaced icosphere. The 20 faces of a unit icosahedron are split ``level`` times

@@ -7,7 +7,7 @@ Prints one line per figure:
   triangles), scene compilation and BVH build excluded, and the time per doubling of the
   triangle count (a BVH should add roughly a constant per doubling: growth with log n);
 * samples/s of the same render of the largest mesh on 1 thread and on all threads, and
-  their ratio (target >= 1.8x on 2 cores).
+  their ratio (target >= 1.9x on 2 cores). Each time is the best of ``--repeat``.
 
 Usage::
 
@@ -25,6 +25,7 @@ import numba
 import numpy as np
 
 import luxel
+from luxel.scene.compile import compile_scene
 from luxel.scene.model import Shape
 from luxel.shapes.mesh import TriangleMesh
 
@@ -51,11 +52,18 @@ def mesh_scene(level: int, n: int) -> luxel.Scene:
     return scene
 
 
+def best_time(scene, data, kw, repeat: int) -> float:
+    times = [luxel.render(scene, **kw, compiled=data).metadata["time"]
+             for _ in range(repeat)]  # fmt: skip
+    return float(min(times))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--levels", default="5,6,7,8")
     parser.add_argument("--spp", type=int, default=4)
     parser.add_argument("--resolution", type=int, default=128)
+    parser.add_argument("--repeat", type=int, default=3, help="timings: best of N")
     args = parser.parse_args()
     n = args.resolution
     kw = {"spp": args.spp, "integrator": "path", "max_depth": 3, "seed": 1}
@@ -63,9 +71,11 @@ def main() -> None:
     rows = []
     for level in (int(x) for x in args.levels.split(",")):
         scene = mesh_scene(level, n)
-        luxel.render(scene, **{**kw, "spp": 1})  # compile the scene, warm the JIT
-        image = luxel.render(scene, **kw)
-        t = float(image.metadata["time"])
+        # Compile the scene once, warm the JIT; then the best of the timed renders (a
+        # render of a few tens of milliseconds is at the mercy of the machine).
+        data = compile_scene(scene)
+        luxel.render(scene, **{**kw, "spp": 1}, compiled=data)
+        t = best_time(scene, data, kw, args.repeat)
         tris = scene.shapes[0].mesh.indices.shape[0]
         rows.append((tris, t))
         print(
@@ -78,14 +88,14 @@ def main() -> None:
     rates = {}
     for t_count in sorted({1, threads}):
         numba.set_num_threads(t_count)
-        image = luxel.render(scene, **kw, threads=t_count)
-        rates[t_count] = n * n * args.spp / float(image.metadata["time"])
+        t = best_time(scene, data, {**kw, "threads": t_count}, args.repeat)
+        rates[t_count] = n * n * args.spp / t
         print(f"{t_count} thread(s): {rates[t_count] / 1e6:.3f} M samples/s")
     numba.set_num_threads(threads)
     if len(rates) > 1:
         print(
             f"scaling {threads} threads / 1: {rates[threads] / rates[1]:.2f}x "
-            "(target >= 1.8x)"
+            "(target >= 1.9x)"
         )
 
 
