@@ -401,6 +401,20 @@ def _infinite_probability(n_inf, tree_lights_p):
 
 
 @device
+def _children(nodes, inodes, node, p, n):
+    """The children of interior ``node`` and the probability ``q`` of taking the first
+    at ``p`` (``q < 0`` when neither may light it): the one step that sampling and
+    :func:`bvh_light_pmf` share, so that both multiply the same numbers."""
+    c0 = node + 1
+    c1 = inodes[node, CHILD]
+    i0 = importance(nodes, c0, p, n)
+    i1 = importance(nodes, c1, p, n)
+    if i0 == 0.0 and i1 == 0.0:
+        return c0, c1, -1.0
+    return c0, c1, i0 / (i0 + i1)
+
+
+@device
 def bvh_select_light(nodes, inodes, infinite, p, n, u):
     """A light for point ``p`` (normal ``n``) from the uniform number ``u``:
     ``(light, pmf)``, ``(-1, 0.0)`` when no light can light ``p``."""
@@ -416,13 +430,9 @@ def bvh_select_light(nodes, inodes, infinite, p, n, u):
     pmf = 1.0 - p_inf
     node = 0
     while inodes[node, LEAF] == 0:
-        c0 = node + 1
-        c1 = inodes[node, CHILD]
-        i0 = importance(nodes, c0, p, n)
-        i1 = importance(nodes, c1, p, n)
-        if i0 == 0.0 and i1 == 0.0:
+        c0, c1, q = _children(nodes, inodes, node, p, n)
+        if q < 0.0:
             return -1, 0.0
-        q = i0 / (i0 + i1)
         if u < q:
             u = min(u / q, ONE_MINUS_EPSILON)
             pmf *= q
@@ -453,13 +463,9 @@ def bvh_light_pmf(nodes, inodes, infinite, bits, p, n, light):
     pmf = 1.0 - p_inf
     node = 0
     while inodes[node, LEAF] == 0:
-        c0 = node + 1
-        c1 = inodes[node, CHILD]
-        i0 = importance(nodes, c0, p, n)
-        i1 = importance(nodes, c1, p, n)
-        if i0 == 0.0 and i1 == 0.0:
+        c0, c1, q = _children(nodes, inodes, node, p, n)
+        if q < 0.0:
             return 0.0
-        q = i0 / (i0 + i1)
         if trail & 1:
             pmf *= 1.0 - q
             node = c1
