@@ -4,6 +4,11 @@ hit.
 Per-ray device functions that kernels call, batch kernels over arrays of rays (tests,
 benchmarks, tools), and brute-force references that test every primitive.
 
+Backends
+    :func:`intersect_closest` and :func:`intersect_any` read the geometry's ``accel``
+    handle: non-zero, Embree traces the triangles (:mod:`luxel.accel.embree`) and the
+    spheres' own BVH is walked beside it; zero, luxel's BVH below answers for everything.
+
 Algorithm
     Iterative traversal of the flattened BVH (:mod:`luxel.accel.bvh`) with a fixed-size
     stack, near child first: the child on the side of the split axis the ray comes from
@@ -401,10 +406,10 @@ def _embree_closest(geom, scene, o, d, tmin, tmax):
         best_prim = np.int64(k)
         best_b1 = np.float64(u)
         best_b2 = np.float64(v)
-    if geom.sph_prims.shape[0] > 0:
-        t, prim, _, _ = _walk_spheres(geom, o, d, tmin, best_t, False)
-        if prim >= 0:
-            return t, prim, 0.0, 0.0
+    # (A walk of no spheres returns at once.)
+    t, prim, _, _ = _walk_spheres(geom, o, d, tmin, best_t, False)
+    if prim >= 0:
+        return t, prim, 0.0, 0.0
     if best_prim < 0:
         return math.inf, -1, 0.0, 0.0
     return best_t, best_prim, best_b1, best_b2
@@ -455,8 +460,6 @@ def intersect_any(geom, o, d, tmin, tmax):
     if scene != 0:
         if rtc_occluded(scene, o, d, tmin, tmax):
             return True
-        if geom.sph_prims.shape[0] == 0:
-            return False
         return _walk_spheres(geom, o, d, tmin, tmax, True)[1] >= 0
     return _walk(geom, o, d, tmin, tmax, True)[1] >= 0
 
