@@ -175,7 +175,8 @@ def _load() -> tuple[_Embree | None, str | None]:
                 os.add_dll_directory(str(Path(path).parent))
             return _Embree(ctypes.CDLL(path), path), None
         except (OSError, AttributeError) as err:
-            errors.append(f"{path}: {err}")
+            text = str(err)  # dlopen's message names the file; ours may not
+            errors.append(text if path in text else f"{path}: {text}")
     return None, "; ".join(errors)
 
 
@@ -222,11 +223,13 @@ def choose(accel: str | None = None) -> str:
     LuxelError
         An unknown name, or ``embree`` where Embree cannot be loaded.
     """
+    where = "" if accel is not None else "LUXEL_ACCEL: "
     name = accel if accel is not None else os.environ.get("LUXEL_ACCEL", "auto")
     name = name.strip().lower()
     if name not in ACCELS:
         raise LuxelError(
-            f"unknown acceleration backend {name!r} (expected one of {', '.join(ACCELS)})"
+            f"{where}unknown acceleration backend {name!r} "
+            f"(expected one of {', '.join(ACCELS)})"
         )
     if name == "bvh":
         return "bvh"

@@ -459,6 +459,7 @@ def _say_accel(console: Any, args: argparse.Namespace) -> None:
                 f"[yellow]note: tracing with luxel's own BVH, slower than Embree: "
                 f"{embree.unavailable_reason()}[/]",
                 highlight=False,
+                soft_wrap=True,  # one line, whatever the terminal's width
             )
 
 

@@ -322,3 +322,28 @@ def test_max_memory_and_confine(tmp_path, capsys):
     scene.write_text(SPHERE)
     assert main(["render", str(scene), "--confine", str(inside), "-q"]) == 2
     assert "outside the folder the load is confined to" in _error(capsys)
+
+
+def test_accel_backends_and_the_fallback_note(tmp_path, monkeypatch, capsys):
+    """``--accel`` picks the backend; an unknown ``LUXEL_ACCEL`` is a one-line error;
+    where ``auto`` cannot load Embree, one line says so and the render goes on."""
+    from luxel.accel import embree
+
+    out = tmp_path / "o.png"
+    args = ["render", "--resolution", "8x8", "--spp", "1", "--no-exr", "-o", str(out)]
+    assert main([*args, "--accel", "bvh", "-q"]) == 0 and out.exists()
+    monkeypatch.setenv("LUXEL_ACCEL", "kd")
+    assert main([*args, "-q"]) == 2
+    assert "LUXEL_ACCEL: unknown acceleration backend 'kd'" in _error(capsys)
+    monkeypatch.delenv("LUXEL_ACCEL")
+    monkeypatch.setattr(embree, "_EMBREE", None)
+    monkeypatch.setattr(embree, "_REASON", "no libembree4 found (the embreex wheel ...)")
+    assert main(args) == 0
+    notes = [line for line in capsys.readouterr().err.splitlines() if "note:" in line]
+    assert notes == [
+        "note: tracing with luxel's own BVH, slower than Embree: no libembree4 found "
+        "(the embreex wheel ...)"
+    ]
+    # Asked for by name, it is an error instead.
+    assert main([*args, "--accel", "embree", "-q"]) == 2
+    assert "Embree cannot be used: no libembree4 found" in _error(capsys)
