@@ -18,7 +18,8 @@ tracing to depth 8, independent sampler, 256 spp. luxel renders each with
 renders the same file. The reference is luxel with ``bvh`` at ``--ref-spp`` (4096),
 cached as ``<scene>_ref.npy`` in ``--out``.
 
-Printed per scene and renderer: relMSE against the reference (``mean((x - ref)^2 /
+Printed per scene and renderer, averaged over ``--seeds`` pairs of seeds: relMSE against
+the reference (``mean((x - ref)^2 /
 (ref^2 + 0.01))``, as ``luxel validate``), over the whole image and over the floor
 (pixels whose primary ray meets the floor over their whole footprint: luxel's
 ``normal`` integrator reads the floor's normal there), and the noise-only relMSE from
@@ -29,7 +30,7 @@ it). Then the ratios luxel/Mitsuba (target <= 1 with ``bvh``).
 Usage::
 
     python benchmarks/bench_light_sampling.py [--spp 256] [--ref-spp 4096]
-        [--resolution 128] [--variant scalar_rgb] [--out out/lights]
+        [--resolution 128] [--variant scalar_rgb] [--out out/lights] [--seeds 1]
 """
 
 from __future__ import annotations
@@ -143,9 +144,20 @@ def mitsuba_renderer(path: Path, variant: str):
     return render, mi.variant()
 
 
-def _errors(a, b, ref, mask) -> tuple[float, float, float]:
-    noise = float(np.mean((a - b) ** 2 / 2.0 / (ref * ref + 0.01)))
-    return rel_mse(a, ref), rel_mse(a[mask], ref[mask]), noise
+def _errors(render, pairs: int, ref, mask) -> tuple[float, float, float, float]:
+    """relMSE (whole, floor) averaged over ``2 * pairs`` seeds, the noise of each pair
+    of seeds averaged over the pairs, and the first render's time. One image's error
+    swings with its fireflies: the mean over seeds is what settles a comparison."""
+    whole, floor, noise, first = [], [], [], None
+    for k in range(pairs):
+        a, ta = render(2 * k + 1)
+        b, _ = render(2 * k + 2)
+        first = ta if first is None else first
+        for x in (a, b):
+            whole.append(rel_mse(x, ref))
+            floor.append(rel_mse(x[mask], ref[mask]))
+        noise.append(float(np.mean((a - b) ** 2 / 2.0 / (ref * ref + 0.01))))
+    return float(np.mean(whole)), float(np.mean(floor)), float(np.mean(noise)), first
 
 
 def main() -> None:
@@ -156,6 +168,9 @@ def main() -> None:
     parser.add_argument("--variant", default="scalar_rgb", help="Mitsuba variant")
     parser.add_argument("--out", type=Path, default=Path("out/lights"))
     parser.add_argument("--no-mitsuba", action="store_true")
+    parser.add_argument(
+        "--seeds", type=int, default=1, help="pairs of seeds each error is averaged over"
+    )
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     n, spp = args.resolution, args.spp
@@ -178,18 +193,19 @@ def main() -> None:
         mask = floor_mask(scene)
         results = {}
         for sampler in ("power", "bvh"):
-            a, ta = luxel_render(scene, spp, 1, sampler)
-            b, _ = luxel_render(scene, spp, 2, sampler)
-            results[f"luxel-{sampler}"] = (*_errors(a, b, ref, mask), ta)
+            results[f"luxel-{sampler}"] = _errors(
+                lambda seed, sc=scene, ls=sampler: luxel_render(sc, spp, seed, ls),
+                args.seeds, ref, mask,
+            )  # fmt: skip
         if not args.no_mitsuba:
             try:
                 render, variant = mitsuba_renderer(path, args.variant)
             except Exception as err:  # noqa: BLE001 - report and go on without it
                 print(f"{name}: Mitsuba unavailable ({err})")
             else:
-                a, ta = render(spp, 1)
-                b, _ = render(spp, 2)
-                results[f"mitsuba-{variant}"] = (*_errors(a, b, ref, mask), ta)
+                results[f"mitsuba-{variant}"] = _errors(
+                    lambda seed, r=render: r(spp, seed), args.seeds, ref, mask
+                )
         for key, (whole, floor, noise, t) in results.items():
             rows.append((name, key, whole, floor, noise, t))
         mits = [k for k in results if k.startswith("mitsuba")]
@@ -199,7 +215,8 @@ def main() -> None:
                 r = results[f"luxel-{sampler}"]
                 rows.append((name, f"ratio luxel-{sampler}/mitsuba", r[0] / m[0],
                              r[1] / m[1], r[2] / m[2], np.nan))  # fmt: skip
-    print(f"\n{spp} spp, {n}x{n}, path depth 8, reference luxel bvh {args.ref_spp} spp")
+    print(f"\n{spp} spp, {n}x{n}, path depth 8, reference luxel bvh {args.ref_spp} spp, "
+          f"errors averaged over {2 * args.seeds} seeds")  # fmt: skip
     print(f"{'scene':12s} {'renderer':30s} {'relMSE':>10s} {'floor':>10s} "
           f"{'noise':>10s} {'time s':>8s}")  # fmt: skip
     for name, key, whole, floor, noise, t in rows:
