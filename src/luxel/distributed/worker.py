@@ -155,20 +155,23 @@ def join(template: Template) -> RenderJob:
         return v
 
     job = template.job
-    key = tuple(_digest(getattr(job.data, name)) for name in _TRIANGLES)
+    key = tuple(_digest(getattr(job.data, name)) for name in _PRIMITIVES)
     job = replace(job, data=_map(job.data, back), aux=_map(job.aux, back))
     if missing:
         raise KeyError(missing)
     return replace(job, data=_attached(job.data, key))
 
 
-#: Embree scenes made on this worker, by the job's geometry (the digests of its
-#: triangle arrays): the passes of one job, and later jobs of the same scene, share one.
-_ACCEL: OrderedDict[tuple[str, ...], Any] = OrderedDict()
+#: Ray-query backends made on this worker, by the job's primitives (the digests of
+#: their arrays): the passes of one job, and later jobs of the same scene, share one.
+_ACCEL: OrderedDict[tuple[str, ...], dict[str, Any]] = OrderedDict()
 _ACCEL_KEEP = 4
+#: What :func:`attach` makes: Embree's handle, or luxel's BVH where this worker traces
+#: with it (a client with Embree sends no BVH).
+_BACKEND_FIELDS = ("accel", "node_data", "node_idata", "prims")
 
 
-_TRIANGLES = ("tri_p0", "tri_e1", "tri_e2")
+_PRIMITIVES = ("tri_p0", "tri_e1", "tri_e2", "sph_center", "sph_radius")
 
 
 def _digest(value: Any) -> str:
@@ -176,16 +179,17 @@ def _digest(value: Any) -> str:
 
 
 def _attached(data: Any, key: tuple[str, ...]) -> Any:
-    """``data`` with this worker's backend for its triangles (:func:`attach`);
-    ``key`` names the triangles (their arrays' digests)."""
-    handle = _ACCEL.get(key)
-    if handle is None:
-        handle = attach(data).accel
-        _ACCEL[key] = handle
+    """``data`` with this worker's backend for its primitives (:func:`attach`);
+    ``key`` names the primitives (their arrays' digests)."""
+    fields = _ACCEL.get(key)
+    if fields is None:
+        made = attach(data)
+        fields = {name: getattr(made, name) for name in _BACKEND_FIELDS}
+        _ACCEL[key] = fields
         while len(_ACCEL) > _ACCEL_KEEP:
             _ACCEL.popitem(last=False)
     _ACCEL.move_to_end(key)
-    return data._replace(accel=handle)
+    return data._replace(**fields)
 
 
 def lacking(digests: list[str]) -> list[str]:
