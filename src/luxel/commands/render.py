@@ -453,14 +453,14 @@ def _say_accel(console: Any, args: argparse.Namespace) -> None:
     """One line where ``auto`` falls back to luxel's BVH because Embree cannot load."""
     from luxel.accel import embree
 
-    if embree.choose(args.accel) == "bvh" and (args.accel or "auto") != "bvh":
-        if not args.quiet and os.environ.get("LUXEL_ACCEL", "auto").lower() != "bvh":
-            console.print(
-                f"[yellow]note: tracing with luxel's own BVH, slower than Embree: "
-                f"{embree.unavailable_reason()}[/]",
-                highlight=False,
-                soft_wrap=True,  # one line, whatever the terminal's width
-            )
+    asked = args.accel or os.environ.get("LUXEL_ACCEL", "auto").strip().lower()
+    if embree.choose(args.accel) == "bvh" and asked == "auto" and not args.quiet:
+        console.print(
+            f"[yellow]note: tracing with luxel's own BVH, slower than Embree: "
+            f"{embree.unavailable_reason()}[/]",
+            highlight=False,
+            soft_wrap=True,  # one line, whatever the terminal's width
+        )
 
 
 def run(args: argparse.Namespace) -> int:
