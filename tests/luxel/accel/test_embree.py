@@ -109,9 +109,16 @@ def test_same_hits_as_bvh_in_general_position(n_tri, n_sph, seed):
     both_hit = (p >= 0) & (p_ref >= 0)
     # The same distance to float32 rounding (Embree's arithmetic), which grows as the
     # ray grazes the triangle ...
-    tri = both_hit & (p_ref < n_tri)
-    error = np.abs(t[tri] - t_ref[tri])
-    assert (error <= _float32_tolerance(bvh, p_ref[tri], d[tri], t_ref[tri])).all()
+    tri = both_hit & (p_ref < n_tri) & (p < n_tri)
+    error = np.zeros_like(t)
+    error[tri] = np.abs(t[tri] - t_ref[tri])
+    bound = np.zeros_like(t)
+    bound[tri] = _float32_tolerance(bvh, p_ref[tri], d[tri], t_ref[tri])
+    # ... but for a ray one test takes past an edge the other does not (it then meets
+    # another triangle first, or behind).
+    apart = tri & (error > bound)
+    assert (p[apart] != p_ref[apart]).all()
+    assert _explained(bvh, p_ref[apart], p[apart], o[apart], d[apart], 0)
     # ... where another primitive may be hit only at the same distance (overlapping
     # triangles of the plane y = 0, which soup() makes). Spheres are luxel's own: hit
     # bit for bit as by the BVH.
