@@ -88,7 +88,8 @@ def test_environment_chooses(monkeypatch):
     assert backend(soup(rng, 20, 0, accel=None)) == "embree"
 
 
-@settings(max_examples=int(os.environ.get("LUXEL_EXAMPLES", 25)), deadline=None)
+@settings(max_examples=int(os.environ.get("LUXEL_EXAMPLES", 25)), deadline=None,
+          derandomize=True)  # fmt: skip
 @given(
     n_tri=st.integers(0, 150),
     n_sph=st.integers(0, 6),
