@@ -25,7 +25,6 @@ import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from luxel.cameras.perspective import generate_ray
@@ -35,7 +34,8 @@ from luxel.integrators.common import DIM_FILM, DIM_LENS, is_finite_rgb
 from luxel.kernel.borrow import borrow
 from luxel.kernel.scene_data import SceneData
 from luxel.samplers import sample_2d
-from luxel.util.jit import kernel
+from luxel.util.jit import device, kernel
+from luxel.util.parallel import parallel_for
 
 __all__ = [
     "Film",
@@ -59,11 +59,132 @@ def render_pass(integrator: str) -> Callable[..., None]:
     """The render kernel of ``integrator`` (a name in ``INTEGRATORS``).
 
     One kernel per integrator, each compiled on first use and cached on disk: it holds
-    only the code its integrator reaches, so a first render compiles what it needs.
+    only the code its integrator reaches, so a first render compiles what it needs. The
+    kernel renders a chunk of the window's pixels and releases the GIL; the function
+    returned runs it over the whole window on ``numba.get_num_threads()`` threads
+    (:func:`luxel.util.parallel.parallel_for`, which says why this is not a ``prange``).
+
+    The returned function takes ``(scene, opts, aux, skind, seed, spp, first, count,
+    x0, y0, x1, y1, width, ftag, fparams, sums, weights, bad, pass_spp=0)`` and adds
+    samples ``first .. first+count-1`` of every pixel in the window.
     """
-    tag = INTEGRATORS[integrator].TAG
+    pixels = _pixels_kernel(integrator)
 
     def render_pass(
+        scene, opts, aux, skind, seed, spp, first, count, x0, y0, x1, y1, width,
+        ftag, fparams, sums, weights, bad, pass_spp=0,
+    ):  # fmt: skip
+        args = (scene, opts, aux, skind, seed, spp, first, count, x0, y0, x1, y1, width,
+                ftag, fparams, sums, weights, bad, pass_spp)  # fmt: skip
+        parallel_for(pixels, (x1 - x0) * (y1 - y0), args, min_chunk=MIN_CHUNK)
+
+    render_pass.__qualname__ = render_pass.__name__ = f"render_pass_{integrator}"
+    return render_pass
+
+
+#: Fewest pixels a thread takes at a time (a chunk of a 64 x 64 preview is still worth
+#: the ~50 us of unboxing the scene for the call).
+MIN_CHUNK = 64
+
+
+def _pixels_kernel(integrator: str) -> Callable[..., None]:
+    tag = INTEGRATORS[integrator].TAG
+
+    def render_pixel(k, data, opts, extra, skind, seed, spp, first, count, x0, y0, x1,
+                     y1, width, ftag, fparams, sums, weights, bad, pass_spp):  # fmt: skip
+        """The samples of window pixel ``k`` (``render_pixels`` says which).
+
+        A function of its own, called (not inlined) once a pixel: inlined into the
+        chunk loop, the Cornell box's ``path`` kernel ran 1.28x slower on one thread
+        (11.0 s against 8.6 s for 256 x 256 at 64 spp), the loop around the whole path
+        tracer costing LLVM's optimiser what a call a pixel does not.
+        """
+        nx = x1 - x0
+        ix = k % nx
+        iy = k // nx
+        px = x0 + ix
+        py = y0 + iy
+        pixel = py * width + px
+        sr = sums[iy, ix, 0]
+        sg = sums[iy, ix, 1]
+        sb = sums[iy, ix, 2]
+        sw = weights[iy, ix]
+        # The open pass's sums: from zero in a canonical pass, else the running
+        # sums themselves.
+        carry = pass_spp <= 0
+        ar = sr if carry else 0.0
+        ag = sg if carry else 0.0
+        ab = sb if carry else 0.0
+        aw = sw if carry else 0.0
+        pending = 0
+        nbad = 0
+        for index in range(first, first + count):
+            f1, f2 = sample_2d(skind, seed, pixel, index, DIM_FILM, spp)
+            dx, dy, w = sample_filter(ftag, fparams, f1, f2)
+            l1, l2 = sample_2d(skind, seed, pixel, index, DIM_LENS, spp)
+            o, d, rx_o, rx_d, ry_o, ry_d = generate_ray(
+                data.camera, px + 0.5 + dx, py + 0.5 + dy, l1, l2
+            )
+            L = radiance(
+                tag,
+                data,
+                opts,
+                extra,
+                o,
+                d,
+                rx_o,
+                rx_d,
+                ry_o,
+                ry_d,
+                skind,
+                seed,
+                pixel,
+                index,
+                spp,
+            )
+            if is_finite_rgb(L):
+                ar += w * L[0]
+                ag += w * L[1]
+                ab += w * L[2]
+            else:
+                nbad += 1
+            aw += w
+            pending += 1
+            if not carry and (index + 1) % pass_spp == 0:
+                # A pass is complete: merge it, exactly as the cluster's client
+                # adds a worker's pass to the film (luxel.distributed).
+                sr += ar
+                sg += ag
+                sb += ab
+                sw += aw
+                ar = 0.0
+                ag = 0.0
+                ab = 0.0
+                aw = 0.0
+                pending = 0
+        if carry:
+            sr = ar
+            sg = ag
+            sb = ab
+            sw = aw
+        elif pending > 0:  # the last, shorter pass of the render
+            sr += ar
+            sg += ag
+            sb += ab
+            sw += aw
+        sums[iy, ix, 0] = sr
+        sums[iy, ix, 1] = sg
+        sums[iy, ix, 2] = sb
+        weights[iy, ix] = sw
+        bad[iy, ix] += nbad
+
+    # Numba names the cache files after the qualified name: one set per integrator.
+    render_pixel.__qualname__ = render_pixel.__name__ = f"render_pixel_{integrator}"
+    render_pixel = device(render_pixel, forceinline=False)
+
+    def render_pixels(
+        k0,
+        k1,
         scene,
         opts,
         aux,
@@ -82,9 +203,10 @@ def render_pass(integrator: str) -> Callable[..., None]:
         sums,
         weights,
         bad,
-        pass_spp=0,
+        pass_spp,
     ):
-        """Add samples ``first .. first+count-1`` of every pixel in the window.
+        """Add samples ``first .. first+count-1`` of window pixels ``k0 .. k1-1``
+        (row-major in the window).
 
         ``sums (y1-y0, x1-x0, 3)`` and ``weights (y1-y0, x1-x0)`` are float64
         accumulators; ``bad`` counts samples whose radiance was NaN or infinite (they
@@ -94,95 +216,18 @@ def render_pass(integrator: str) -> Callable[..., None]:
         With ``pass_spp = 0`` the running sums continue sample by sample (the
         viewer's progressive passes).
         """
-        nx = x1 - x0
-        n = nx * (y1 - y0)
-        for k in numba.prange(n):
-            # The scene's arrays without reference counting (util.borrow): with it, a
-            # bounce spent most of its time in refcount calls. Borrowed here, inside
-            # the loop: a named tuple made before it cannot enter Numba's parfor.
-            data = borrow(scene)
-            extra = borrow(aux)
-            ix = k % nx
-            iy = k // nx
-            px = x0 + ix
-            py = y0 + iy
-            pixel = py * width + px
-            sr = sums[iy, ix, 0]
-            sg = sums[iy, ix, 1]
-            sb = sums[iy, ix, 2]
-            sw = weights[iy, ix]
-            # The open pass's sums: from zero in a canonical pass, else the running
-            # sums themselves.
-            carry = pass_spp <= 0
-            ar = sr if carry else 0.0
-            ag = sg if carry else 0.0
-            ab = sb if carry else 0.0
-            aw = sw if carry else 0.0
-            pending = 0
-            nbad = 0
-            for index in range(first, first + count):
-                f1, f2 = sample_2d(skind, seed, pixel, index, DIM_FILM, spp)
-                dx, dy, w = sample_filter(ftag, fparams, f1, f2)
-                l1, l2 = sample_2d(skind, seed, pixel, index, DIM_LENS, spp)
-                o, d, rx_o, rx_d, ry_o, ry_d = generate_ray(
-                    data.camera, px + 0.5 + dx, py + 0.5 + dy, l1, l2
-                )
-                L = radiance(
-                    tag,
-                    data,
-                    opts,
-                    extra,
-                    o,
-                    d,
-                    rx_o,
-                    rx_d,
-                    ry_o,
-                    ry_d,
-                    skind,
-                    seed,
-                    pixel,
-                    index,
-                    spp,
-                )
-                if is_finite_rgb(L):
-                    ar += w * L[0]
-                    ag += w * L[1]
-                    ab += w * L[2]
-                else:
-                    nbad += 1
-                aw += w
-                pending += 1
-                if not carry and (index + 1) % pass_spp == 0:
-                    # A pass is complete: merge it, exactly as the cluster's client
-                    # adds a worker's pass to the film (luxel.distributed).
-                    sr += ar
-                    sg += ag
-                    sb += ab
-                    sw += aw
-                    ar = 0.0
-                    ag = 0.0
-                    ab = 0.0
-                    aw = 0.0
-                    pending = 0
-            if carry:
-                sr = ar
-                sg = ag
-                sb = ab
-                sw = aw
-            elif pending > 0:  # the last, shorter pass of the render
-                sr += ar
-                sg += ag
-                sb += ab
-                sw += aw
-            sums[iy, ix, 0] = sr
-            sums[iy, ix, 1] = sg
-            sums[iy, ix, 2] = sb
-            weights[iy, ix] = sw
-            bad[iy, ix] += nbad
+        # The scene's arrays without reference counting (util.borrow): with it, a
+        # bounce spent most of its time in refcount calls.
+        data = borrow(scene)
+        extra = borrow(aux)
+        for k in range(k0, k1):
+            render_pixel(k, data, opts, extra, skind, seed, spp, first, count, x0,
+                         y0, x1, y1, width, ftag, fparams, sums, weights, bad,
+                         pass_spp)  # fmt: skip
 
     # Numba names the cache files after the qualified name: one set per integrator.
-    render_pass.__qualname__ = render_pass.__name__ = f"render_pass_{integrator}"
-    return kernel(render_pass)
+    render_pixels.__qualname__ = render_pixels.__name__ = f"render_pixels_{integrator}"
+    return kernel(render_pixels, parallel=False, nogil=True)
 
 
 @dataclass

@@ -11,13 +11,15 @@ Fast-math flags exclude ``nnan`` and ``ninf``: the slab test of the BVH and the
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
+import types
 from pathlib import Path
 
 import numba
 
-__all__ = ["FASTMATH", "cache_dir", "device", "kernel", "source_digest"]
+__all__ = ["FASTMATH", "DeviceFunction", "cache_dir", "device", "kernel", "source_digest"]
 
 
 def source_digest() -> str:
@@ -69,6 +71,9 @@ def device(fn=None, **kwargs):
     array structs by value. Measured on the Cornell box's ``path`` kernel at depth 8,
     with the scene borrowed (:mod:`luxel.kernel.borrow`): 3.08 us per sample per thread
     as calls, 1.57 us inlined; the cold compile of the render kernel took no longer.
+
+    Returns a :class:`DeviceFunction`: kernels call a version compiled without Numba's
+    Python and C entry wrappers, Python calls a twin that has them.
     """
     options = {
         "cache": True,
@@ -78,8 +83,69 @@ def device(fn=None, **kwargs):
     }
     options.update(kwargs)
     if fn is None:
-        return lambda f: numba.njit(**options)(f)
-    return numba.njit(**options)(fn)
+        return lambda f: _device(f, options)
+    return _device(fn, options)
+
+
+def _device(fn, options):
+    if numba.config.DISABLE_JIT:
+        return fn
+    return DeviceFunction(fn, options)
+
+
+class DeviceFunction:
+    """A device function: a dispatcher for kernels, and a twin for Python callers.
+
+    Why two
+        Numba compiles every function a kernel reaches as a library of its own, and
+        gives each a Python entry wrapper (which unboxes every argument: for a function
+        that takes ``SceneData`` that is some 50 arrays) and a C wrapper, each optimised
+        and turned into machine code, although kernels only ever inline the function
+        itself. Without the wrappers the cold compile of the Cornell box's ``path``
+        kernel fell from 82 s to 51 s (``benchmarks/bench_startup.py``; the kernels'
+        code is unchanged). A function compiled without its Python wrapper cannot be
+        called from Python, so Python calls (tests, debugging, the odd helper run from
+        Python) go to a twin compiled with it, on first use.
+
+    How kernels see it
+        ``_numba_type_`` makes Numba type a ``DeviceFunction`` found in a kernel's
+        globals as its kernel dispatcher, so calls from compiled code never touch the
+        twin. The twin is a copy of the function under another qualified name, so
+        Numba's disk cache (keyed by module, qualified name and signature, not by the
+        wrapper flags) keeps the two apart.
+    """
+
+    def __init__(self, fn, options):
+        self.py_func = fn
+        self._options = dict(options)
+        self.dispatcher = numba.njit(
+            no_cpython_wrapper=True, no_cfunc_wrapper=True, **self._options
+        )(fn)
+        self._python = None
+        functools.update_wrapper(self, fn)
+
+    @property
+    def _numba_type_(self):
+        return self.dispatcher._numba_type_
+
+    @property
+    def python(self):
+        """The twin Python calls (compiled with entry wrappers, on first use)."""
+        if self._python is None:
+            fn = self.py_func
+            twin = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__,
+                                      fn.__defaults__, fn.__closure__)  # fmt: skip
+            twin.__qualname__ = f"{fn.__qualname__}_python"
+            twin.__kwdefaults__ = fn.__kwdefaults__
+            twin.__module__ = fn.__module__
+            self._python = numba.njit(**self._options)(twin)
+        return self._python
+
+    def __call__(self, *args, **kwargs):
+        return self.python(*args, **kwargs)
+
+    def __repr__(self) -> str:
+        return f"<luxel device function {self.py_func.__module__}.{self.__qualname__}>"
 
 
 def kernel(fn=None, **kwargs):

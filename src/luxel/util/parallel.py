@@ -1,0 +1,110 @@
+"""Run a compiled kernel over a range of work items on threads of this process.
+
+Why not ``numba.prange``
+    A ``prange`` loop is lowered by Numba's parallel back end into three pieces of code
+    (the loop body as a "gufunc", its scheduling wrapper and the outer function), and
+    each is optimised and turned into machine code with everything the body inlines.
+    For the render kernels, whose body is a whole path tracer, that repeated the most
+    expensive part of a cold compile three times: the ``path`` kernel of the Cornell box
+    spent 14.5 s of its cold compile there (``benchmarks/bench_startup.py``). A kernel
+    compiled once as a plain function that releases the GIL (``nogil``), called on
+    chunks of the range from a few Python threads, runs the same machine code.
+
+Scheduling
+    The range is cut into chunks (several per thread, so that threads finishing early
+    take more) handed out in order from a shared counter. The result must not depend on
+    which thread ran which chunk: each work item writes only its own outputs.
+
+Threads and signals
+    The work runs on ``numba.get_num_threads()`` threads (as a ``prange`` would), started
+    by the calling thread for this call, so they inherit its scheduling priority (the
+    viewer lowers its worker's). The calling thread only waits: a Ctrl-C that arrives
+    meanwhile is raised after every chunk has finished, as it was after a ``prange``
+    kernel returned, so the outputs are never left half-updated.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numba
+
+__all__ = ["CHUNKS_PER_THREAD", "parallel_for"]
+
+#: Chunks a thread gets on average: enough to even out chunks of unequal cost (pixels
+#: that see the sky against pixels deep in a glossy interior), few enough that the
+#: cost of a call from Python (~50 us to unbox a scene) stays negligible.
+CHUNKS_PER_THREAD = 16
+
+
+def parallel_for(
+    fn: Callable[..., None],
+    n: int,
+    args: Sequence[Any] = (),
+    *,
+    threads: int | None = None,
+    min_chunk: int = 1,
+) -> None:
+    """Call ``fn(k0, k1, *args)`` over chunks ``[k0, k1)`` that cover ``range(n)``.
+
+    Parameters
+    ----------
+    fn : callable
+        Usually a Numba function compiled with ``nogil=True``; it must write only the
+        outputs of items ``k0 .. k1-1``.
+    n : int
+        Work items.
+    args : sequence
+        Further arguments, the same for every chunk.
+    threads : int, optional
+        Default ``numba.get_num_threads()`` of the calling thread.
+    min_chunk : int
+        Smallest chunk (items).
+    """
+    if n <= 0:
+        return
+    threads = numba.get_num_threads() if threads is None else threads
+    size = max(min_chunk, -(-n // (max(1, threads) * CHUNKS_PER_THREAD)))
+    chunks = -(-n // size)
+    threads = max(1, min(threads, chunks))
+    if threads == 1:
+        fn(0, n, *args)
+        return
+    lock = threading.Lock()
+    state = {"next": 0}
+    errors: list[BaseException] = []
+
+    def work() -> None:
+        while True:
+            with lock:
+                k0 = state["next"]
+                if k0 >= n or errors:
+                    return
+                state["next"] = k0 + size
+            try:
+                fn(k0, min(n, k0 + size), *args)
+            except BaseException as err:  # noqa: BLE001 - re-raised by the caller
+                with lock:
+                    errors.append(err)
+                return
+
+    workers = [
+        threading.Thread(target=work, name=f"luxel-worker-{i}", daemon=True)
+        for i in range(threads)
+    ]
+    for w in workers:
+        w.start()
+    interrupted: KeyboardInterrupt | None = None
+    for w in workers:
+        while True:
+            try:
+                w.join()
+                break
+            except KeyboardInterrupt as err:  # finish the chunks first (docstring)
+                interrupted = err
+    if errors:
+        raise errors[0]
+    if interrupted is not None:
+        raise interrupted
