@@ -26,6 +26,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numba import literally
 
 from luxel.cameras.perspective import generate_ray
 from luxel.film.filters import sample_filter
@@ -87,100 +88,101 @@ def render_pass(integrator: str) -> Callable[..., None]:
 MIN_CHUNK = 64
 
 
-def _pixels_kernel(integrator: str) -> Callable[..., None]:
-    tag = INTEGRATORS[integrator].TAG
+@device(forceinline=False)
+def render_pixel(tag, k, data, opts, extra, skind, seed, spp, first, count, x0, y0, x1,
+                 y1, width, ftag, fparams, sums, weights, bad, pass_spp):  # fmt: skip
+    """The samples of window pixel ``k`` (``render_pixels`` says which).
 
-    def render_pixel(k, data, opts, extra, skind, seed, spp, first, count, x0, y0, x1,
-                     y1, width, ftag, fparams, sums, weights, bad, pass_spp):  # fmt: skip
-        """The samples of window pixel ``k`` (``render_pixels`` says which).
-
-        A function of its own, called (not inlined) once a pixel: inlined into the
-        chunk loop, the Cornell box's ``path`` kernel ran 1.28x slower on one thread
-        (11.0 s against 8.6 s for 256 x 256 at 64 spp), the loop around the whole path
-        tracer costing LLVM's optimiser what a call a pixel does not.
-        """
-        nx = x1 - x0
-        ix = k % nx
-        iy = k // nx
-        px = x0 + ix
-        py = y0 + iy
-        pixel = py * width + px
-        sr = sums[iy, ix, 0]
-        sg = sums[iy, ix, 1]
-        sb = sums[iy, ix, 2]
-        sw = weights[iy, ix]
-        # The open pass's sums: from zero in a canonical pass, else the running
-        # sums themselves.
-        carry = pass_spp <= 0
-        ar = sr if carry else 0.0
-        ag = sg if carry else 0.0
-        ab = sb if carry else 0.0
-        aw = sw if carry else 0.0
-        pending = 0
-        nbad = 0
-        for index in range(first, first + count):
-            f1, f2 = sample_2d(skind, seed, pixel, index, DIM_FILM, spp)
-            dx, dy, w = sample_filter(ftag, fparams, f1, f2)
-            l1, l2 = sample_2d(skind, seed, pixel, index, DIM_LENS, spp)
-            o, d, rx_o, rx_d, ry_o, ry_d = generate_ray(
-                data.camera, px + 0.5 + dx, py + 0.5 + dy, l1, l2
-            )
-            L = radiance(
-                tag,
-                data,
-                opts,
-                extra,
-                o,
-                d,
-                rx_o,
-                rx_d,
-                ry_o,
-                ry_d,
-                skind,
-                seed,
-                pixel,
-                index,
-                spp,
-            )
-            if is_finite_rgb(L):
-                ar += w * L[0]
-                ag += w * L[1]
-                ab += w * L[2]
-            else:
-                nbad += 1
-            aw += w
-            pending += 1
-            if not carry and (index + 1) % pass_spp == 0:
-                # A pass is complete: merge it, exactly as the cluster's client
-                # adds a worker's pass to the film (luxel.distributed).
-                sr += ar
-                sg += ag
-                sb += ab
-                sw += aw
-                ar = 0.0
-                ag = 0.0
-                ab = 0.0
-                aw = 0.0
-                pending = 0
-        if carry:
-            sr = ar
-            sg = ag
-            sb = ab
-            sw = aw
-        elif pending > 0:  # the last, shorter pass of the render
+    ``tag`` is the integrator's, a constant of the calling kernel: ``literally`` makes
+    Numba compile one version per integrator (``radiance`` dispatches on it while
+    typing). A function of its own, called (not inlined) once a pixel: inlined into
+    the chunk loop, the Cornell box's ``path`` kernel ran 1.28x slower on one thread
+    (11.0 s against 8.6 s for 256 x 256 at 64 spp), the loop around the whole path
+    tracer costing LLVM's optimiser what a call a pixel does not.
+    """
+    literally(tag)
+    nx = x1 - x0
+    ix = k % nx
+    iy = k // nx
+    px = x0 + ix
+    py = y0 + iy
+    pixel = py * width + px
+    sr = sums[iy, ix, 0]
+    sg = sums[iy, ix, 1]
+    sb = sums[iy, ix, 2]
+    sw = weights[iy, ix]
+    # The open pass's sums: from zero in a canonical pass, else the running
+    # sums themselves.
+    carry = pass_spp <= 0
+    ar = sr if carry else 0.0
+    ag = sg if carry else 0.0
+    ab = sb if carry else 0.0
+    aw = sw if carry else 0.0
+    pending = 0
+    nbad = 0
+    for index in range(first, first + count):
+        f1, f2 = sample_2d(skind, seed, pixel, index, DIM_FILM, spp)
+        dx, dy, w = sample_filter(ftag, fparams, f1, f2)
+        l1, l2 = sample_2d(skind, seed, pixel, index, DIM_LENS, spp)
+        o, d, rx_o, rx_d, ry_o, ry_d = generate_ray(
+            data.camera, px + 0.5 + dx, py + 0.5 + dy, l1, l2
+        )
+        L = radiance(
+            tag,
+            data,
+            opts,
+            extra,
+            o,
+            d,
+            rx_o,
+            rx_d,
+            ry_o,
+            ry_d,
+            skind,
+            seed,
+            pixel,
+            index,
+            spp,
+        )
+        if is_finite_rgb(L):
+            ar += w * L[0]
+            ag += w * L[1]
+            ab += w * L[2]
+        else:
+            nbad += 1
+        aw += w
+        pending += 1
+        if not carry and (index + 1) % pass_spp == 0:
+            # A pass is complete: merge it, exactly as the cluster's client
+            # adds a worker's pass to the film (luxel.distributed).
             sr += ar
             sg += ag
             sb += ab
             sw += aw
-        sums[iy, ix, 0] = sr
-        sums[iy, ix, 1] = sg
-        sums[iy, ix, 2] = sb
-        weights[iy, ix] = sw
-        bad[iy, ix] += nbad
+            ar = 0.0
+            ag = 0.0
+            ab = 0.0
+            aw = 0.0
+            pending = 0
+    if carry:
+        sr = ar
+        sg = ag
+        sb = ab
+        sw = aw
+    elif pending > 0:  # the last, shorter pass of the render
+        sr += ar
+        sg += ag
+        sb += ab
+        sw += aw
+    sums[iy, ix, 0] = sr
+    sums[iy, ix, 1] = sg
+    sums[iy, ix, 2] = sb
+    weights[iy, ix] = sw
+    bad[iy, ix] += nbad
 
-    # Numba names the cache files after the qualified name: one set per integrator.
-    render_pixel.__qualname__ = render_pixel.__name__ = f"render_pixel_{integrator}"
-    render_pixel = device(render_pixel, forceinline=False)
+
+def _pixels_kernel(integrator: str) -> Callable[..., None]:
+    tag = INTEGRATORS[integrator].TAG
 
     def render_pixels(
         k0,
@@ -221,7 +223,7 @@ def _pixels_kernel(integrator: str) -> Callable[..., None]:
         data = borrow(scene)
         extra = borrow(aux)
         for k in range(k0, k1):
-            render_pixel(k, data, opts, extra, skind, seed, spp, first, count, x0,
+            render_pixel(tag, k, data, opts, extra, skind, seed, spp, first, count, x0,
                          y0, x1, y1, width, ftag, fparams, sums, weights, bad,
                          pass_spp)  # fmt: skip
 
