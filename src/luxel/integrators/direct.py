@@ -36,7 +36,7 @@ def furnace(albedo: float, Le: float, radius: float) -> float:
     return Le * (1.0 + albedo)
 
 
-@device
+@device(inline="always")
 def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp):
     t, prim, b1, b2 = intersect_closest(scene, o, d, 0.0, np.inf)
     if prim < 0:

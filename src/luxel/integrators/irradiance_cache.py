@@ -628,7 +628,7 @@ def _neighbour_clamp(points, R0):
 # ---- Final render ----------------------------------------------------------------------
 
 
-@device
+@device(inline="always")
 def li(scene, opts, aux, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp):
     a = opts[_A]
     gradients = opts[_GRAD] != 0.0

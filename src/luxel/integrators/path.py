@@ -67,14 +67,14 @@ def furnace(albedo: float, Le: float, radius: float) -> float:
     return Le / (1.0 - albedo)
 
 
-@device
+@device(inline="always")
 def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp):
     L, _ = trace(scene, int(opts[MAX_DEPTH]), int(opts[RR_DEPTH]), int(opts[MIN_DEPTH]),
                  o, d, skind, seed, pixel, index, spp)  # fmt: skip
     return L
 
 
-@device
+@device(inline="always")
 def trace(scene, max_depth, rr_depth, min_depth, o, d, skind, seed, pixel, index, spp):
     """Radiance arriving at ``o`` from direction ``d`` and the distance to the first hit
     (``inf`` if the ray escapes).

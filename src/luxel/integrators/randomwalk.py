@@ -53,7 +53,7 @@ def furnace(albedo: float, Le: float, radius: float) -> float:
     return Le / (1.0 - albedo)
 
 
-@device
+@device(inline="always")
 def li(scene, opts, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index, spp):
     max_depth = int(opts[MAX_DEPTH])
     L = (0.0, 0.0, 0.0)

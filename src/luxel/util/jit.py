@@ -65,8 +65,8 @@ def device(fn=None, **kwargs):
     """Compile a helper for use inside kernels (``njit(cache=True, forceinline=True)``).
 
     ``forceinline`` marks the function ``alwaysinline`` for LLVM, not for Numba's IR
-    inliner (``inline="always"``, which re-binds the arguments and was measured to cost
-    ~0.4 us of reference counting per call over the scene's arrays). Without it LLVM
+    inliner (``inline="always"``, which re-binds the arguments and was measured, before
+    the scene was borrowed, to cost ~0.4 us of reference counting a call). Without it LLVM
     keeps the larger helpers as calls, and a call that takes ``SceneData`` passes ~40
     array structs by value. Measured on the Cornell box's ``path`` kernel at depth 8,
     with the scene borrowed (:mod:`luxel.kernel.borrow`): 3.08 us per sample per thread
@@ -74,6 +74,16 @@ def device(fn=None, **kwargs):
 
     Returns a :class:`DeviceFunction`: kernels call a version compiled without Numba's
     Python and C entry wrappers, Python calls a twin that has them.
+
+    ``inline="always"`` asks Numba to inline the function's IR into its callers instead
+    (a plain dispatcher then, which the inliner must see as one; it is never compiled
+    for a kernel). For the few functions that wrap a whole integrator, called once a
+    sample (each integrator's ``li``, path's ``trace``): a function compiled on its own
+    is optimised and turned into machine code with everything it inlines, once for
+    itself and again in each caller, so every level above the path tracer cost the
+    cold compile another pass over all of it (the Cornell box's ``path`` kernel: 44.5 s
+    with ``li`` and ``trace`` as functions, 39.7 s inlined, the same speed). The scene
+    is borrowed (:mod:`luxel.kernel.borrow`), so inlining adds no reference counting.
     """
     options = {
         "cache": True,
@@ -90,6 +100,8 @@ def device(fn=None, **kwargs):
 def _device(fn, options):
     if numba.config.DISABLE_JIT:
         return fn
+    if options.get("inline") == "always":
+        return numba.njit(**options)(fn)
     return DeviceFunction(fn, options)
 
 
