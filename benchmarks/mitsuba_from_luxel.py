@@ -38,6 +38,7 @@ def to_mitsuba(
     conductor_scale=1.0,
     max_depth=None,
     material_scale=None,
+    rfilter="tent",
 ):
     cam = scene.camera.with_resolution((width, height))
     tan_x, tan_y = cam.tan_half_fov()
@@ -61,7 +62,7 @@ def to_mitsuba(
                 "type": "hdrfilm",
                 "width": width,
                 "height": height,
-                "rfilter": {"type": "tent"},
+                "rfilter": {"type": rfilter},
             },
             "sampler": {"type": "independent", "sample_count": spp},
         },

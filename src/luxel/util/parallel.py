@@ -15,6 +15,14 @@ Scheduling
     take more) handed out in order from a shared counter. The result must not depend on
     which thread ran which chunk: each work item writes only its own outputs.
 
+Calling compiled code from Python
+    A call of a Numba dispatcher types every argument to find its compiled version:
+    for a kernel that takes the scene, a named tuple of some 50 arrays, that took about
+    0.3 ms a call, which made a render of 128 x 128 pixels at 4 spp slower on two
+    threads than on one when cut into 128 chunks. The dispatcher is asked once, for
+    the types of this call's arguments (compiling if need be, in the calling thread),
+    and the chunks call the compiled entry point, which only unboxes them.
+
 Threads and signals
     The work runs on ``numba.get_num_threads()`` threads (as a ``prange`` would), started
     by the calling thread for this call, so they inherit its scheduling priority (the
@@ -30,6 +38,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numba
+from numba.core.dispatcher import Dispatcher
 
 __all__ = ["CHUNKS_PER_THREAD", "parallel_for"]
 
@@ -65,6 +74,7 @@ def parallel_for(
     """
     if n <= 0:
         return
+    fn = _entry_point(fn, args)
     threads = numba.get_num_threads() if threads is None else threads
     size = max(min_chunk, -(-n // (max(1, threads) * CHUNKS_PER_THREAD)))
     chunks = -(-n // size)
@@ -108,3 +118,11 @@ def parallel_for(
         raise errors[0]
     if interrupted is not None:
         raise interrupted
+
+
+def _entry_point(fn: Callable[..., None], args: Sequence[Any]) -> Callable[..., None]:
+    """The compiled entry of dispatcher ``fn`` for ``(k0, k1, *args)`` (module
+    docstring); anything else (a Python function without the JIT) is returned as is."""
+    if not isinstance(fn, Dispatcher):
+        return fn
+    return fn.compile(tuple(fn.typeof_pyval(a) for a in (0, 0, *args)))
