@@ -41,6 +41,7 @@ import numpy as np
 
 import luxel
 from luxel.film.filters import BoxFilter
+from luxel.scene.compile import compile_scene
 from luxel.scene.model import Scene, Shape
 from luxel.shapes.mesh import TriangleMesh
 from luxel.tools.peers import import_mitsuba
@@ -157,14 +158,14 @@ def main() -> None:
             scene = Scene(**{**scene.__dict__, "filter": BoxFilter(0.5)})
             w0, h0 = scene.camera.resolution
             height = round(width * h0 / w0)
-            scene = Scene(**{**scene.__dict__,
-                             "camera": scene.camera.with_resolution((width, height))})  # fmt: skip
+            camera = scene.camera.with_resolution((width, height))
+            scene = Scene(**{**scene.__dict__, "camera": camera})
             msc = to_mitsuba(scene, mi, "ggx", width, height, spp, rfilter="box")
             depth = scene.settings.integrator_options.get("max_depth", -1)
             print(f"veach-ajar: {width}x{height}, {spp} spp, max depth {depth}")
         else:
             raise SystemExit(f"unknown scene {name!r}")
-        compiled = luxel.compile_scene(scene) if hasattr(luxel, "compile_scene") else None
+        compiled = compile_scene(scene)
 
         def lx(seed, scene=scene, compiled=compiled):
             img = luxel.render(scene, spp=spp, seed=seed, compiled=compiled)

@@ -430,7 +430,7 @@ class _CompileNote:
         with self._lock:  # not once the progress bar, an error or the end has come
             if not self._cancelled:
                 self._console.print(
-                    "[yellow]Compiling kernels (first run only; takes one to two minutes)"
+                    "[yellow]Compiling kernels (first run only; takes about a minute)"
                     "...[/]"
                 )
 
