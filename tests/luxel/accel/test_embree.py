@@ -89,7 +89,7 @@ def test_environment_chooses(monkeypatch):
 
 
 @settings(max_examples=int(os.environ.get("LUXEL_EXAMPLES", 25)), deadline=None,
-          derandomize=True)  # fmt: skip
+          derandomize=os.environ.get("LUXEL_RANDOMIZE") is None)  # fmt: skip
 @given(
     n_tri=st.integers(0, 150),
     n_sph=st.integers(0, 6),
@@ -114,7 +114,7 @@ def test_same_hits_as_bvh_in_general_position(n_tri, n_sph, seed):
     error = np.zeros_like(t)
     error[tri] = np.abs(t[tri] - t_ref[tri])
     bound = np.zeros_like(t)
-    bound[tri] = _float32_tolerance(bvh, p_ref[tri], d[tri], t_ref[tri])
+    bound[tri] = _float32_tolerance(bvh, p_ref[tri], o[tri], d[tri], t_ref[tri])
     # ... but for a ray one test takes past an edge the other does not (it then meets
     # another triangle first, or behind).
     apart = tri & (error > bound)
@@ -158,13 +158,22 @@ def test_awkward_rays_differ_only_at_edges_and_slivers():
     assert _explained(bvh, p_ref[differ], p[differ], o[differ], d[differ], n_degenerate)
 
 
-def _float32_tolerance(geom, k, d, t):
-    """How far a float32 ray-triangle test may put ``t``: a few float32 epsilons of
-    the distance, divided by the cosine between the ray and triangle ``k``'s normal."""
+def _float32_tolerance(geom, k, o, d, t):
+    """How far a float32 ray-triangle test may put ``t``: a few float32 epsilons of the
+    magnitudes the test computes with, divided by the cosine between the ray and
+    triangle ``k``'s normal.
+
+    Those magnitudes are the coordinates of the origin and of the triangle, not only
+    the distance: Embree rounds the origin to float32 and subtracts it from the
+    vertices, so a ray that starts far from the world's origin and meets a triangle
+    close by, at a grazing angle, carries the rounding of ``|o|`` into ``t`` (hypothesis
+    found such rays when the bound scaled with ``t`` alone)."""
+    p0 = geom.tri_p0[k].astype(float)
     n = np.cross(geom.tri_e1[k].astype(float), geom.tri_e2[k].astype(float))
-    cos = np.abs(np.einsum("ij,ij->i", n, d))
-    cos /= np.linalg.norm(n, axis=1) * np.linalg.norm(d, axis=1)
-    return 64 * 2.0**-24 * t / np.maximum(cos, 1e-9) + T_ATOL
+    length = np.linalg.norm(d, axis=1)
+    cos = np.abs(np.einsum("ij,ij->i", n, d)) / (np.linalg.norm(n, axis=1) * length)
+    scale = t * length + np.abs(o).max(axis=1) + np.abs(p0).max(axis=1)
+    return 64 * 2.0**-24 * scale / (length * np.maximum(cos, 1e-9)) + T_ATOL
 
 
 def _explained(geom, k_bvh, k_embree, o, d, n_degenerate) -> bool:
