@@ -74,13 +74,16 @@ def to_mitsuba(
         entry = scene.materials[name]
         m = entry.material
         scale = scales.get(name, conductor_scale if isinstance(m, Conductor) else 1.0)
-        if isinstance(m, Diffuse) and entry.texture is not None:
+        # The importers name a texture by the parameter it gives (``textures``); the
+        # base colour's is what a diffuse material's reflectance is.
+        texture = entry.base_texture
+        if isinstance(m, Diffuse) and texture is not None:
             # luxel's texels are linear with row 0 at v = 1, as Mitsuba's bitmaps (raw).
             return {
                 "type": "diffuse",
                 "reflectance": {
                     "type": "bitmap",
-                    "bitmap": mi.Bitmap(entry.texture.linear() * np.float32(scale)),
+                    "bitmap": mi.Bitmap(texture.linear() * np.float32(scale)),
                     "raw": True,
                 },
             }
