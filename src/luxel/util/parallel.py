@@ -33,8 +33,10 @@ Threads and signals
 
 from __future__ import annotations
 
+import contextlib
+import signal
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 import numba
@@ -104,8 +106,9 @@ def parallel_for(
         threading.Thread(target=work, name=f"luxel-worker-{i}", daemon=True)
         for i in range(threads)
     ]
-    for w in workers:
-        w.start()
+    with _signals_blocked():
+        for w in workers:
+            w.start()
     interrupted: KeyboardInterrupt | None = None
     for w in workers:
         while True:
@@ -118,6 +121,23 @@ def parallel_for(
         raise errors[0]
     if interrupted is not None:
         raise interrupted
+
+
+@contextlib.contextmanager
+def _signals_blocked() -> Iterator[None]:
+    """Block SIGINT in the calling thread for the block: threads started in it inherit
+    the mask, so the kernel delivers a Ctrl-C to the waiting thread (whose wait it then
+    interrupts) and not to a worker, where CPython would only note it for later (the
+    interpreter then died of the signal after luxel had handled it: exit -2, not
+    130)."""
+    if not hasattr(signal, "pthread_sigmask"):  # Windows: signals go to the main thread
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def _entry_point(fn: Callable[..., None], args: Sequence[Any]) -> Callable[..., None]:
