@@ -84,7 +84,7 @@ def render_pass(integrator: str) -> Callable[..., None]:
 
 
 #: Fewest pixels a thread takes at a time (a chunk of a 64 x 64 preview is still worth
-#: the ~50 us of unboxing the scene for the call).
+#: the ~10 us a call from Python costs, which is unboxing the scene).
 MIN_CHUNK = 64
 
 

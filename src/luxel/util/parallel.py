@@ -46,7 +46,7 @@ __all__ = ["CHUNKS_PER_THREAD", "parallel_for"]
 
 #: Chunks a thread gets on average: enough to even out chunks of unequal cost (pixels
 #: that see the sky against pixels deep in a glossy interior), few enough that the
-#: cost of a call from Python (~50 us to unbox a scene) stays negligible.
+#: cost of a call from Python (~10 us, measured: unboxing the scene) stays negligible.
 CHUNKS_PER_THREAD = 16
 
 
