@@ -1,14 +1,5 @@
-"""``python -m luxel``: the command line (:mod:`luxel.cli`)."""
+"""``python -m luxel``: the command line (:func:`luxel.cli.entry`)."""
 
-import os
-import sys
+from luxel.cli import entry
 
-from luxel.cli import main
-
-code = main()
-# The status luxel chose is final: a Ctrl-C is handled inside main() (one line, 130),
-# and one that CPython notes on a worker thread and raises only while the interpreter
-# shuts down would otherwise end the process by SIGINT (-2) after the message.
-sys.stdout.flush()
-sys.stderr.flush()
-os._exit(code)
+entry()

@@ -97,6 +97,9 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write(f"luxel: error: {err}\n")
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
+        from luxel.util import interrupt
+
+        interrupt.clear()
         sys.stderr.write("luxel: interrupted\n")
         return 130
     except OSError as err:
@@ -105,5 +108,21 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BAD_INPUT
 
 
+def entry() -> None:
+    """The ``luxel`` executable and ``python -m luxel``: :func:`main` with Ctrl-C
+    recorded (:mod:`luxel.util.interrupt`), ended with the status it chose."""
+    from luxel.util import interrupt
+
+    interrupt.install()
+    code = main()
+    # The status luxel chose is final: a Ctrl-C is handled inside main() (one line,
+    # 130); one raised while the interpreter shuts down (in a thread's last bytecodes,
+    # or in a finaliser) would otherwise end the process by SIGINT (-2) or with a
+    # traceback after the message.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    os._exit(main())
+    entry()

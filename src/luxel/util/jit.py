@@ -18,6 +18,9 @@ import types
 from pathlib import Path
 
 import numba
+from numba.core import event
+
+from luxel.util import interrupt
 
 __all__ = ["FASTMATH", "DeviceFunction", "cache_dir", "device", "kernel", "source_digest"]
 
@@ -57,6 +60,25 @@ def cache_dir() -> str:
     """Where compiled kernels are cached."""
     return _CACHE_DIR
 
+
+class _InterruptBetweenCompiles(event.Listener):
+    """Raise a recorded Ctrl-C as the next function's compile starts.
+
+    Numba spends a cold compile in LLVM, and the first bytecodes Python runs after a
+    stretch of LLVM are often those of a callback from C, where a KeyboardInterrupt is
+    printed and lost (:mod:`luxel.util.interrupt`). Numba triggers a compile event in
+    Python before every function it compiles (each callee too), so a lost Ctrl-C stops
+    the compile within one function's time instead of after the whole kernel's.
+    """
+
+    def on_start(self, event) -> None:
+        interrupt.check()
+
+    def on_end(self, event) -> None:
+        pass
+
+
+event.register("numba:compile", _InterruptBetweenCompiles())
 
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 

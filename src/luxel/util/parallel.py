@@ -28,7 +28,10 @@ Threads and signals
     by the calling thread for this call, so they inherit its scheduling priority (the
     viewer lowers its worker's). The calling thread only waits: a Ctrl-C that arrives
     meanwhile is raised after every chunk has finished, as it was after a ``prange``
-    kernel returned, so the outputs are never left half-updated.
+    kernel returned, so the outputs are never left half-updated. A Ctrl-C that CPython
+    raised where it could not propagate (inside a callback from C while the kernel
+    compiled: :mod:`luxel.util.interrupt`) is raised after the compile and after the
+    chunks.
 """
 
 from __future__ import annotations
@@ -41,6 +44,8 @@ from typing import Any
 
 import numba
 from numba.core.dispatcher import Dispatcher
+
+from luxel.util import interrupt
 
 __all__ = ["CHUNKS_PER_THREAD", "parallel_for"]
 
@@ -77,24 +82,27 @@ def parallel_for(
     if n <= 0:
         return
     fn = _entry_point(fn, args)
+    interrupt.check()  # one the compile swallowed (module docstring)
     threads = numba.get_num_threads() if threads is None else threads
     size = max(min_chunk, -(-n // (max(1, threads) * CHUNKS_PER_THREAD)))
     chunks = -(-n // size)
     threads = max(1, min(threads, chunks))
     if threads == 1:
         fn(0, n, *args)
+        interrupt.check()
         return
     lock = threading.Lock()
-    state = {"next": 0}
+    next_k0 = 0
     errors: list[BaseException] = []
 
     def work() -> None:
+        nonlocal next_k0
         while True:
             with lock:
-                k0 = state["next"]
+                k0 = next_k0
                 if k0 >= n or errors:
                     return
-                state["next"] = k0 + size
+                next_k0 = k0 + size
             try:
                 fn(k0, min(n, k0 + size), *args)
             except BaseException as err:  # noqa: BLE001 - re-raised by the caller
@@ -106,11 +114,18 @@ def parallel_for(
         threading.Thread(target=work, name=f"luxel-worker-{i}", daemon=True)
         for i in range(threads)
     ]
-    with _signals_blocked():
-        for w in workers:
-            w.start()
     interrupted: KeyboardInterrupt | None = None
+    try:
+        with _signals_blocked():
+            for w in workers:
+                w.start()
+    except KeyboardInterrupt as err:
+        # A Ctrl-C that arrived while SIGINT was blocked is raised as the block ends,
+        # with the workers running: wait for them all the same.
+        interrupted = err
     for w in workers:
+        if w.ident is None:  # never started: the others take its chunks
+            continue
         while True:
             try:
                 w.join()
@@ -120,7 +135,9 @@ def parallel_for(
     if errors:
         raise errors[0]
     if interrupted is not None:
+        interrupt.clear()  # this one is raised here
         raise interrupted
+    interrupt.check()
 
 
 @contextlib.contextmanager

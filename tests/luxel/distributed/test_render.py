@@ -96,25 +96,31 @@ def test_the_irradiance_cache_is_built_once_and_shared(client):
 
 def test_a_worker_killed_mid_render_loses_no_pass(expect):
     scene = luxel.load()
+    big = {**KW, "spp": 96, "resolution": (64, 64)}  # 12 passes of 8 spp
     killed: list[int] = []
     with _local_cluster() as cluster, distributed.Client(cluster) as c:
         c.wait_for_workers(2, timeout=60)
         pids = c.run(os.getpid)
 
         def kill_a_busy_worker(p) -> None:
-            # At the first merged pass, kill a worker that is running a pass now.
+            # At the first merged pass that finds a worker running a pass, kill it. A
+            # pass can end before the client has merged the one before it (the client
+            # may be slowed by the machine's other work), so a merge that finds no pass
+            # in flight waits for the next; the passes are big enough (~0.1 s each)
+            # that one is nearly always running.
             if killed or p.samples_done >= p.samples_total:
                 return
             busy = [w for w, tasks in c.processing().items() if tasks]
-            assert busy, "no pass in flight to interrupt"
-            killed.append(pids[busy[0]])
-            os.kill(pids[busy[0]], signal.SIGKILL)
+            if busy:
+                killed.append(pids[busy[0]])
+                os.kill(pids[busy[0]], signal.SIGKILL)
 
         image = luxel.render(scene, scheduler=c, threads=1, progress=kill_a_busy_worker,
-                             **{**KW, "spp": 64, "resolution": (48, 48)})  # fmt: skip
-        assert killed and killed[0] not in c.run(os.getpid).values()
-    alone = luxel.render(scene, **{**KW, "spp": 64, "resolution": (48, 48)})
-    assert image.metadata["spp"] == 64
+                             **big)  # fmt: skip
+        assert killed, "no merge found a pass in flight to interrupt"
+        assert killed[0] not in c.run(os.getpid).values()
+    alone = luxel.render(scene, **big)
+    assert image.metadata["spp"] == 96
     assert image.pixels.tobytes() == alone.pixels.tobytes()
 
 
