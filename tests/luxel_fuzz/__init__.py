@@ -96,13 +96,17 @@ def known_cases(*labels: str) -> list:
 
 def check_known(case: Case) -> Outcome:
     """:func:`check` for a known fault's reproducer, in a sandbox with a short time
-    limit (:data:`KNOWN_TIME_LIMIT`), which no known fault may pass."""
+    limit (:data:`KNOWN_TIME_LIMIT`, or the entry's own ``seconds``), which no known
+    fault may pass."""
     global _KNOWN_SANDBOX
     if _KNOWN_SANDBOX is None:
         import atexit
 
         _KNOWN_SANDBOX = Sandbox(seconds=KNOWN_TIME_LIMIT)
         atexit.register(_KNOWN_SANDBOX.close)
-    out = _KNOWN_SANDBOX.run(case)
+    # An entry whose fixed reader takes longer by right (a large image) says so.
+    own = [e.seconds for e in (*FOUND, *KNOWN) if any(c is case for c in e.cases)]
+    seconds = next((s for s in own if s), None)
+    out = _KNOWN_SANDBOX.run(case, seconds=seconds)
     assert out.ok, f"{case.reader} reader on {case.entry}: {out.describe()}"
     return out

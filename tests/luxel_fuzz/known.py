@@ -49,6 +49,9 @@ class Known:
     reason: str
     #: Minimal inputs that show it.
     cases: tuple[Case, ...] = field(default=(), compare=False)
+    #: Seconds its reproducers may take, where the fixed reader's right answer takes
+    #: longer than ``check_known``'s default (None: the default).
+    seconds: float | None = None
 
     def matches(self, case: Case, out: Outcome) -> bool:
         return (
@@ -225,6 +228,9 @@ FOUND: list[Known] = [
         " by read_image and by decode_image (glTF and OBJ textures); no limit on the "
         "size an image declares",
         (_image("png", _png_bomb()), _image("png", _png_bomb(), reader="decode")),
+        # Fixed, the readers decode the 81 M pixels (243 MB of 8-bit codes): 1.2 to 6 s
+        # on the 2-core CI machine, over the 3 s that catch a hang in the others.
+        seconds=30.0,
     ),
     Known(
         ("hdr",),

@@ -274,7 +274,9 @@ class Sandbox:
 
     # ---- cases ----
 
-    def run(self, case: Case) -> Outcome:
+    def run(self, case: Case, seconds: float | None = None) -> Outcome:
+        """The outcome of ``case``, in ``seconds`` (default: the sandbox's limit)."""
+        seconds = self.seconds if seconds is None else seconds
         if self.proc is None or self.proc.poll() is not None:
             self._stop()
             self._start()
@@ -291,13 +293,13 @@ class Sandbox:
             except BrokenPipeError:
                 line = b""
             else:
-                line = self._readline(self.seconds)
+                line = self._readline(seconds)
             if line is None:
                 self._stop()
                 return Outcome(
                     "timeout",
                     seconds=time.monotonic() - start,
-                    message=f"no answer within {self.seconds:g} s",
+                    message=f"no answer within {seconds:g} s",
                 )
             if not line:
                 code = self.proc.wait()

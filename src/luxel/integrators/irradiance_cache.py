@@ -116,7 +116,7 @@ from luxel.accel.traverse import intersect_closest
 from luxel.cameras.differentials import hit_differentials
 from luxel.cameras.perspective import camera_resolution, generate_ray
 from luxel.errors import LuxelError
-from luxel.integrators.bounce import bsdf_bounce
+from luxel.integrators.bounce import bsdf_bounce, roulette
 from luxel.integrators.common import (
     bounce_dim,
     is_black,
@@ -163,7 +163,6 @@ from luxel.util.vecmath import (
     cross,
     face_forward,
     length,
-    max_component,
     neg,
     to_world,
 )
@@ -639,6 +638,7 @@ def li(scene, opts, aux, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index
     # ---- Path state carried from bounce to bounce ------------------------------------
     L = (0.0, 0.0, 0.0)  # radiance gathered so far
     beta = (1.0, 1.0, 1.0)  # path throughput weight f cos / pdf
+    eta_scale = 1.0  # product of eta'^2 over the refractions so far, for roulette
     specular = True  # last scattering was a delta lobe (or the camera)
     prev_pdf = 0.0  # BSDF pdf of the last direction, for MIS
     prev_p = o  # the vertex the current ray left from
@@ -701,8 +701,10 @@ def li(scene, opts, aux, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index
                 # The BSDF sample below still runs, for the MIS half of direct light.
                 cached = True
         # ---- BSDF sampling ----------------------------------------------------------
-        wi, beta, pdf, specular = bsdf_bounce(bsdf, wo, s, tt, ns, ng, d, beta, skind,
-                                              seed, pixel, index, dim, spp)  # fmt: skip
+        wi, beta, pdf, specular, eta2 = bsdf_bounce(bsdf, wo, s, tt, ns, ng, d, beta,
+                                                    skind, seed, pixel, index, dim,
+                                                    spp)  # fmt: skip
+        eta_scale *= eta2
         if pdf == 0.0:
             break
         prev_pdf = pdf
@@ -710,11 +712,10 @@ def li(scene, opts, aux, o, d, rx_o, rx_d, ry_o, ry_d, skind, seed, pixel, index
         prev_n = ng
         # ---- Russian roulette (fallback paths only) ---------------------------------
         if depth >= rr_depth and not cached:
-            q = max(0.05, 1.0 - max_component(beta))
-            if sample_1d(skind, seed, pixel, index, dim + 6, spp) < q:
+            u = sample_1d(skind, seed, pixel, index, dim + 6, spp)
+            survives, beta = roulette(beta, eta_scale, u)
+            if not survives:
                 break
-            inv = 1.0 / (1.0 - q)
-            beta = (beta[0] * inv, beta[1] * inv, beta[2] * inv)
         o = spawn_origin(p, ng, wi)
         d = wi
     return L

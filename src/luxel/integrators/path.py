@@ -5,7 +5,8 @@ each non-delta vertex a light is sampled (``nee.sample_direct``) and the BSDF is
 to continue; emission found by the BSDF sample is MIS-weighted against the light-sampling
 pdf, so each light path is counted once with the power heuristic (Veach 1997, 9.2.4;
 pbrt-v4 13.4). After ``rr_depth`` segments, Russian roulette ends the path with
-probability ``1 - min(1, max(beta))`` (at most 0.95), dividing survivors by the survival
+probability ``1 - min(0.95, max(beta) * eta_scale)``, ``eta_scale`` undoing the
+1 / eta'^2 of refractions (``bounce.roulette``), dividing survivors by the survival
 probability so the estimator stays unbiased.
 
 Options
@@ -29,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from luxel.accel.traverse import intersect_closest
-from luxel.integrators.bounce import bsdf_bounce
+from luxel.integrators.bounce import bsdf_bounce, roulette
 from luxel.integrators.common import (
     bounce_dim,
     is_black,
@@ -43,7 +44,7 @@ from luxel.materials import bsdf_is_delta
 from luxel.samplers import sample_1d
 from luxel.shapes.interaction import surface_interaction
 from luxel.util.jit import device
-from luxel.util.vecmath import max_component, neg
+from luxel.util.vecmath import neg
 
 TAG = 5
 OPTIONS = Options(
@@ -87,6 +88,7 @@ def trace(scene, max_depth, rr_depth, min_depth, o, d, skind, seed, pixel, index
     L = (0.0, 0.0, 0.0)  # radiance gathered so far
     t_first = np.inf  # distance to the first hit
     beta = (1.0, 1.0, 1.0)  # path throughput weight f cos / pdf
+    eta_scale = 1.0  # product of eta'^2 over the refractions so far, for roulette
     specular = True  # last scattering was a delta lobe (or the camera)
     prev_pdf = 0.0  # BSDF pdf of the last direction, for MIS
     prev_p = o  # the vertex the current ray left from
@@ -145,8 +147,10 @@ def trace(scene, max_depth, rr_depth, min_depth, o, d, skind, seed, pixel, index
                                index, spp, dim)  # fmt: skip
             L = (L[0] + beta[0] * Ld[0], L[1] + beta[1] * Ld[1], L[2] + beta[2] * Ld[2])
         # ---- BSDF sampling ----------------------------------------------------------
-        wi, beta, pdf, specular = bsdf_bounce(bsdf, wo, s, tt, ns, ng, d, beta, skind,
-                                              seed, pixel, index, dim, spp)  # fmt: skip
+        wi, beta, pdf, specular, eta2 = bsdf_bounce(bsdf, wo, s, tt, ns, ng, d, beta,
+                                                    skind, seed, pixel, index, dim,
+                                                    spp)  # fmt: skip
+        eta_scale *= eta2
         if pdf == 0.0:
             break
         prev_pdf = pdf
@@ -154,11 +158,10 @@ def trace(scene, max_depth, rr_depth, min_depth, o, d, skind, seed, pixel, index
         prev_n = ng
         # ---- Russian roulette -------------------------------------------------------
         if depth >= rr_depth:
-            q = max(0.05, 1.0 - max_component(beta))
-            if sample_1d(skind, seed, pixel, index, dim + 6, spp) < q:
+            u = sample_1d(skind, seed, pixel, index, dim + 6, spp)
+            survives, beta = roulette(beta, eta_scale, u)
+            if not survives:
                 break
-            inv = 1.0 / (1.0 - q)
-            beta = (beta[0] * inv, beta[1] * inv, beta[2] * inv)
         o = spawn_origin(p, ng, wi)
         d = wi
     return L, t_first

@@ -5,7 +5,8 @@ parameter row resolved at the hit) and calls the dispatch functions of
 :mod:`luxel.materials.bsdf`, whose tag chains the registry generates. Each material is one
 module: a frozen dataclass (the Python side: defaults, validation, ``params()``), its row
 ``LAYOUT`` with named offsets, three or four device functions ``<name>_eval``,
-``<name>_pdf``, ``<name>_sample`` (``<name>_is_delta``), and one
+``<name>_pdf``, ``<name>_sample`` (``<name>_is_delta``, ``<name>_eta`` for one that
+refracts), and one
 :func:`~luxel.materials.bsdf.register_material` call. Adding a material is one new
 module plus its import below (or, from outside luxel, importing the module that
 registers it before the scene is compiled).
@@ -42,6 +43,7 @@ from luxel.materials.bsdf import (
     MATERIALS,
     Material,
     bsdf_base,
+    bsdf_eta,
     bsdf_eval,
     bsdf_is_delta,
     bsdf_is_lambertian,
@@ -73,6 +75,7 @@ __all__ = [
     "make_bsdf",
     "register_material",
     "bsdf_base",
+    "bsdf_eta",
     "bsdf_eval",
     "bsdf_is_delta",
     "bsdf_is_lambertian",

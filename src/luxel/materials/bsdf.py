@@ -21,6 +21,11 @@ toward the viewer, ``wi`` toward the light)
     means the sample failed (terminate the path).
 ``bsdf_is_delta(bsdf) -> bool``
     True when every lobe is a delta, so light sampling is pointless.
+``bsdf_eta(bsdf, wo, wi) -> float``
+    The relative index of refraction eta' crossed from ``wo`` to ``wi`` (pbrt-v4's
+    ``BSDFSample::eta``): the IOR on ``wi``'s side over the one on ``wo``'s side for a
+    refraction, 1 for a reflection and for materials that do not refract. Radiance
+    through a refraction scales by 1 / eta'^2; Russian roulette undoes that.
 ``bsdf_base(bsdf) -> (r, g, b)``
     The material's base colour (its ``base`` parameter, what ``albedo`` shows).
 ``bsdf_is_lambertian(bsdf) -> bool``
@@ -28,8 +33,8 @@ toward the viewer, ``wi`` toward the light)
 
 A plugin registers ``eval``, ``pdf`` and ``sample`` device functions taking
 ``(params, wo, wi)`` / ``(params, wo, uc, u1, u2)`` and, optionally, ``is_delta(params)``
-(default: never delta), plus the traits ``base`` (the name of its base-colour
-parameter) and ``lambertian``.
+(default: never delta) and ``eta(params, wo, wi)`` (default 1), plus the traits
+``base`` (the name of its base-colour parameter) and ``lambertian``.
 """
 
 from __future__ import annotations
@@ -49,6 +54,7 @@ __all__ = [
     "MATERIALS",
     "Material",
     "bsdf_base",
+    "bsdf_eta",
     "bsdf_eval",
     "bsdf_is_delta",
     "bsdf_is_lambertian",
@@ -62,7 +68,7 @@ __all__ = [
 MATERIALS = Registry(
     "material",
     width=MAT_PARAMS,
-    slots=("eval", "pdf", "sample", "is_delta"),
+    slots=("eval", "pdf", "sample", "is_delta", "eta"),
     required=("eval", "pdf", "sample"),
 )
 
@@ -125,6 +131,11 @@ def bsdf_is_delta(bsdf):
     return _python("is_delta", bsdf, default=False)
 
 
+def bsdf_eta(bsdf, wo, wi):
+    """The relative IOR crossed from ``wo`` to ``wi`` (module docstring)."""
+    return _python("eta", bsdf, wo, wi, default=1.0)
+
+
 def bsdf_base(bsdf):
     """The base colour of ``bsdf`` (its plugin's ``base`` parameter)."""
     plugin = MATERIALS.by_tag(bsdf.tag)
@@ -165,6 +176,13 @@ if not numba.config.DISABLE_JIT:
         return MATERIALS.dispatch_impl(
             "is_delta", "bsdf", "bsdf.tag", "bsdf.params", "False", bsdf.types[0]
         )
+
+    @overload(bsdf_eta, jit_options=_JIT)
+    def _bsdf_eta(bsdf, wo, wi):
+        return MATERIALS.dispatch_impl(
+            "eta", "bsdf, wo, wi", "bsdf.tag", "bsdf.params, wo, wi", "1.0",
+            bsdf.types[0],
+        )  # fmt: skip
 
     @overload(bsdf_base, jit_options=_JIT)
     def _bsdf_base(bsdf):
@@ -221,7 +239,8 @@ def register_material(
     tag : int, optional
         A fixed tag (the built-in materials keep theirs); by default the next free one.
     **kernels
-        ``eval``, ``pdf``, ``sample`` and optionally ``is_delta`` device functions.
+        ``eval``, ``pdf``, ``sample`` and optionally ``is_delta`` and ``eta`` device
+        functions.
     """
     if base not in layout or layout[base].size != 3:
         raise ValueError(f"material {name!r}: base {base!r} must be an RGB parameter")

@@ -34,6 +34,7 @@ __all__ = [
     "fresnel_dielectric",
     "fresnel_conductor",
     "refract",
+    "refract_about",
 ]
 
 
@@ -98,3 +99,27 @@ def refract(w, eta):
     inv = 1.0 / eta
     wt = (-w[0] * inv, -w[1] * inv, -w[2] * inv + (cos_i * inv - cos_t) * nz)
     return True, wt, eta
+
+
+@device
+def refract_about(w, n, eta):
+    """Refraction of ``w`` through a surface of normal ``n`` (any unit normal; a rough
+    interface passes its microfacet normal), ``eta`` = IOR behind ``n`` / IOR in front.
+
+    Returns ``(ok, wt, etap)`` as :func:`refract`: ``ok`` False under total internal
+    reflection; ``etap`` the relative IOR crossed (``eta``, or ``1 / eta`` when ``w``
+    arrives from behind ``n``). Snell's law in vector form (pbrt-v4 eq. 9.5).
+    """
+    cos_i = w[0] * n[0] + w[1] * n[1] + w[2] * n[2]
+    nx, ny, nz = n[0], n[1], n[2]
+    if cos_i < 0.0:
+        eta = 1.0 / eta
+        cos_i = -cos_i
+        nx, ny, nz = -nx, -ny, -nz
+    sin2_t = max(0.0, 1.0 - cos_i * cos_i) / (eta * eta)
+    if sin2_t >= 1.0:
+        return False, (0.0, 0.0, 0.0), eta
+    cos_t = math.sqrt(max(0.0, 1.0 - sin2_t))
+    inv = 1.0 / eta
+    k = cos_i * inv - cos_t
+    return True, (-w[0] * inv + k * nx, -w[1] * inv + k * ny, -w[2] * inv + k * nz), eta

@@ -19,6 +19,7 @@ from scipy import stats
 
 from luxel.materials import (
     MATERIALS,
+    bsdf_eta,
     bsdf_eval,
     bsdf_is_delta,
     bsdf_pdf,
@@ -284,10 +285,14 @@ def check_material(material, *, n: int = 100_000) -> None:
         rng = np.random.default_rng(5)
         wo = bk.uniform_sphere(64, rng)
         wi = bk.uniform_sphere(64, rng)
+        bsdf = make_bsdf(material)
         for a, b in zip(wo, wi, strict=True):
             f_ab = bk.evaluate(material, a, b[None])[0]
             f_ba = bk.evaluate(material, b, a[None])[0]
-            np.testing.assert_allclose(f_ab, f_ba, rtol=1e-9, atol=1e-12)
+            # Reciprocity of radiance BSDFs: f(a, b) eta'^2 = f(b, a), eta' the relative
+            # IOR crossed from a to b (1 unless refracted; pbrt-v4 eq. 9.32).
+            eta = bsdf_eta(bsdf, tuple(a), tuple(b))
+            np.testing.assert_allclose(f_ab * eta**2, f_ba, rtol=1e-9, atol=1e-12)
 
 
 @pytest.fixture(scope="session")

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 import pytest
 from scipy import stats
 
 from luxel.errors import LuxelError
-from luxel.materials import MAT_DIELECTRIC, Dielectric
-from luxel.materials.dielectric import IOR_TABLE, dielectric_sample
+from luxel.materials import MAT_DIELECTRIC, Dielectric, Diffuse, bsdf_eta, make_bsdf
+from luxel.materials.dielectric import IOR_TABLE, LAYOUT, dielectric_sample
 from luxel.materials.fresnel import fresnel_dielectric
 
 # theta > 90: leaving the glass; 60 and 80 deg from inside are past the critical angle.
@@ -118,3 +119,99 @@ def test_dataclass():
         Dielectric(ext_ior="glas")
     with pytest.raises(LuxelError, match="specular_reflectance"):
         Dielectric(specular_reflectance=2.0)
+
+
+@pytest.mark.parametrize("theta", ANGLES)
+def test_eta_is_the_relative_ior_crossed(theta):
+    # bsdf_eta is eta' of the sampled refraction (IOR on wi's side over wo's), 1 for a
+    # reflection: the factor by which the path weight's 1 / eta'^2 is undone for roulette.
+    m = Dielectric(int_ior=1.5, ext_ior=1.0)
+    bsdf = make_bsdf(m)
+    wo = (math.sin(math.radians(theta)), 0.0, math.cos(math.radians(theta)))
+    (wr, _, _), (wt, _, _) = lobes(m, wo)
+    assert bsdf_eta(bsdf, wo, tuple(wr)) == 1.0
+    if wt[2] * wo[2] < 0.0:  # refracted: not past the critical angle
+        etap = 1.5 if wo[2] > 0 else 1 / 1.5
+        assert bsdf_eta(bsdf, wo, tuple(wt)) == pytest.approx(etap)
+        assert _eta_jit(bsdf, wo, tuple(wt)) == bsdf_eta(bsdf, wo, tuple(wt))
+
+
+def test_materials_that_do_not_refract_have_eta_one():
+    bsdf = make_bsdf(Diffuse())
+    assert bsdf_eta(bsdf, (0.0, 0.0, 1.0), (0.0, 0.0, -1.0)) == 1.0
+    assert _eta_jit(bsdf, (0.0, 0.0, 1.0), (0.0, 0.0, -1.0)) == 1.0
+
+
+@numba.njit
+def _eta_jit(bsdf, wo, wi):
+    return bsdf_eta(bsdf, wo, wi)
+
+
+# ---- rough interface (Walter et al. 2007) ---------------------------------------------
+
+ROUGH = [
+    Dielectric(alpha=0.3),
+    Dielectric(alpha=0.1, int_ior=1.33),
+    Dielectric(alpha_x=0.4, alpha_y=0.1, distribution="ggx"),
+    Dielectric(alpha=0.25, distribution="beckmann"),
+]
+
+
+@pytest.mark.parametrize(
+    "m", ROUGH, ids=lambda m: f"{m.distribution}-{m.alpha_x}-{m.alpha_y}"
+)
+def test_rough_passes_the_registry_checks(bk, m):
+    # Furnace (<= 1), sample/eval/pdf consistency, chi-square over the whole sphere,
+    # two albedo estimates, reciprocity with the radiance scaling of refraction.
+    assert not m.smooth
+    bk.check_material(m, n=60_000)
+
+
+@pytest.mark.parametrize("m", ROUGH[:2], ids=["ggx", "ggx-water"])
+@pytest.mark.parametrize("theta", [120.0, 150.0])
+def test_rough_from_inside_chi_square_and_energy(bk, m, theta):
+    # From inside the glass: transmission out, total internal reflection beyond ~42 deg.
+    wo = bk.direction(theta)
+    assert bk.chi2_pvalue(m, wo, n_samples=60_000) > bk.P_MIN
+    bk.assert_sample_consistent(m, wo)
+    wi, f, pdf, _ = bk.sample(m, wo, 60_000, seed=3)
+    ok = pdf > 0
+    w = f[ok] * np.abs(wi[ok, 2:3]) / pdf[ok, None]
+    out = wi[ok, 2] > 0  # refracted to the outside: undo 1 / eta'^2 (eta' = 1 / eta)
+    w[out] /= m.eta**2
+    assert w.sum(axis=0)[0] / len(wi) <= 1.0 + 1e-2
+
+
+def test_rough_energy_approaches_the_smooth_interface(bk):
+    # Narrow lobes lose almost nothing to single scattering: R + T (radiance scaling
+    # undone) within 1 % of 1 at alpha 0.01, and less energy as alpha grows.
+    wo = bk.direction(30.0)
+    kept = []
+    for alpha in (0.01, 0.3, 0.8):
+        m = Dielectric(alpha=alpha)
+        wi, f, pdf, _ = bk.sample(m, wo, 100_000, seed=5)
+        ok = pdf > 0
+        w = f[ok, 0] * np.abs(wi[ok, 2]) / pdf[ok]
+        w[wi[ok, 2] < 0] *= m.eta**2
+        kept.append(w.sum() / len(wi))
+    assert kept[0] == pytest.approx(1.0, abs=0.01)
+    assert kept[0] > kept[1] > kept[2] > 0.8
+
+
+def test_rough_reflection_fraction_is_fresnel_at_normal_incidence(bk):
+    # At small alpha and normal incidence, the reflected share of samples tends to
+    # F(0) = ((eta - 1) / (eta + 1))^2 = 0.04.
+    m = Dielectric(alpha=0.02)
+    wi, _, pdf, _ = bk.sample(m, bk.direction(0.0), 200_000, seed=8)
+    frac = np.mean(wi[pdf > 0, 2] > 0)
+    assert frac == pytest.approx(0.04, abs=0.003)
+
+
+def test_rough_parameters_are_checked():
+    with pytest.raises(LuxelError, match="distribution"):
+        Dielectric(alpha=0.1, distribution="phong")
+    with pytest.raises(LuxelError, match="alpha"):
+        Dielectric(alpha=-0.1)
+    assert Dielectric(alpha=1e-4).smooth and not Dielectric(alpha_x=0.2).smooth
+    row = Dielectric(alpha_x=0.2, alpha_y=0.0).params()
+    assert row[LAYOUT.offset("alpha_y")] > 0.0  # a rough lobe's thin axis is widened

@@ -58,8 +58,9 @@ Plugins
                        ``to_world``, ``flip_normals``; ``serialized`` is rejected
     ``bsdf``           ``diffuse``, ``twosided`` (unwrapped: luxel's reflective materials
                        are two-sided), ``conductor``, ``roughconductor``, ``dielectric``,
-                       ``thindielectric`` and ``roughdielectric`` (smooth dielectric,
-                       warned), ``plastic``/``roughplastic`` (Blinn-Phong, warned),
+                       ``roughdielectric`` (Walter et al.'s rough interface, GGX or
+                       Beckmann), ``thindielectric`` (a smooth dielectric, warned),
+                       ``plastic``/``roughplastic`` (Blinn-Phong, warned),
                        ``bumpmap``/``normalmap``/``mask`` (the nested BSDF, warned)
     ``texture``        ``bitmap`` (filename, raw, filter_type, to_uv scale and offset),
                        ``checkerboard`` (color0, color1, to_uv scale)
@@ -1051,15 +1052,26 @@ class _Loader:
             trans, trans_tex = p.color_or_texture("specular_transmittance", 1.0, self)
             if kind == "thindielectric":
                 node.warn("thin dielectric approximated by a smooth dielectric interface")
+            rough: dict[str, Any] = {}
             if kind == "roughdielectric":
-                p.ignore("alpha", "alpha_u", "alpha_v", "distribution", "sample_visible")
-                node.warn("rough dielectric approximated by a smooth dielectric")
+                rough["distribution"] = p.string("distribution", "beckmann")
+                if rough["distribution"] not in ("beckmann", "ggx"):
+                    raise p.error(
+                        f"unknown distribution {rough['distribution']!r}", "distribution"
+                    )
+                p.ignore("sample_visible")
+                if p.has("alpha_u") or p.has("alpha_v"):
+                    rough["alpha_x"] = p.float("alpha_u", 0.1)
+                    rough["alpha_y"] = p.float("alpha_v", 0.1)
+                else:
+                    rough["alpha"] = p.float("alpha", 0.1)
             return MaterialEntry.textured(
                 Dielectric(
                     int_ior=int_ior,
                     ext_ior=ext_ior,
                     specular_reflectance=refl,
                     specular_transmittance=trans,
+                    **rough,
                 ),
                 specular_reflectance=refl_tex,
                 specular_transmittance=trans_tex,

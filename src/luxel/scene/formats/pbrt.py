@@ -30,7 +30,8 @@ and the directive; approximations are one-line :class:`~luxel.errors.LuxelWarnin
     Integrator          path, volpath (warned) -> path, ambientocclusion -> ao,
                         simplepath/randomwalk -> randomwalk; maxdepth -> max_depth + 1
     Shape               trianglemesh, plymesh, sphere, disk, bilinearmesh (as triangles)
-    Material            diffuse, conductor, dielectric, coateddiffuse (as blinn_phong),
+    Material            diffuse, conductor, dielectric (smooth or rough, GGX),
+                        coateddiffuse (as blinn_phong),
                         interface / "" (no surface)
     Texture             imagemap, checkerboard, scale, constant
     LightSource         point, spot, distant, infinite (L, or an equal-area octahedral
@@ -1147,13 +1148,11 @@ class _Loader:
                     if eta_p.type == "float"
                     else _spectrum_rgb(eta_p, "ior", p)[1]
                 )
-            if max(ax, ay) > 0.0:
-                self._warn(
-                    d,
-                    f"rough dielectric (alpha {max(ax, ay):g}) rendered as a smooth "
-                    "dielectric",
-                )
-            return MaterialEntry(Dielectric(int_ior=ior, ext_ior=1.0))
+            # pbrt-v4's DielectricBxDF: GGX (Trowbridge-Reitz), smooth below its
+            # EffectivelySmooth threshold, which is luxel's SMOOTH_ALPHA.
+            return MaterialEntry(
+                Dielectric(int_ior=ior, ext_ior=1.0, alpha_x=ax, alpha_y=ay)
+            )
         if kind == "coateddiffuse":
             rgb, tex = self._color(d, p, "reflectance", (0.5, 0.5, 0.5))
             ax, ay = self._roughness(d, p)

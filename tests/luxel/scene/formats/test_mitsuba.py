@@ -443,11 +443,18 @@ def test_dielectrics(tmp_path):
     assert m == Dielectric(int_ior="water", ext_ior=1.0)
     with pytest.warns(LuxelWarning, match="thin dielectric approximated"):
         material(tmp_path, '<bsdf type="thindielectric"/>')
-    with pytest.warns(LuxelWarning, match="rough dielectric approximated"):
-        material(
-            tmp_path,
-            '<bsdf type="roughdielectric"><float name="alpha" value="0.3"/></bsdf>',
-        )
+    rough = material(
+        tmp_path,
+        '<bsdf type="roughdielectric"><float name="alpha" value="0.3"/></bsdf>',
+    ).material
+    assert rough == Dielectric(int_ior="bk7", ext_ior="air", alpha=0.3,
+                               distribution="beckmann")  # fmt: skip
+    aniso = material(
+        tmp_path,
+        '<bsdf type="roughdielectric"><string name="distribution" value="ggx"/>'
+        '<float name="alpha_u" value="0.2"/><float name="alpha_v" value="0.05"/></bsdf>',
+    ).material
+    assert (aniso.alpha_x, aniso.alpha_y, aniso.distribution) == (0.2, 0.05, "ggx")
 
 
 def test_plastic_warns_with_substitute(tmp_path):

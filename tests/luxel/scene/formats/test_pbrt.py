@@ -494,12 +494,16 @@ def test_materials(tmp_path: Path) -> None:
     assert m[2].material.eta == (0.2, 0.9, 1.1)
     assert m[3].material == Dielectric(int_ior=1.33)
     assert math.isclose(m[4].material.int_ior, 1.5168)
+    # Rough: GGX with pbrt-v4's RoughnessToAlpha (sqrt) on both axes.
+    rough = m[4].material
+    assert math.isclose(rough.alpha_x, math.sqrt(0.1)) and not rough.smooth
+    assert rough.distribution == "ggx"
     assert isinstance(m[5].material, BlinnPhong)
     assert math.isclose(m[5].material.specular[0], 0.04)
     assert m[6].material == Diffuse()
     text = " | ".join(str(w.message) for w in record)
     assert 'Conductor(material="Au")' in text
-    assert "rendered as a smooth dielectric" in text
+    assert "smooth dielectric" not in text
     assert "coateddiffuse approximated by blinn_phong" in text
     assert isinstance(m[1].material, Conductor)
 
