@@ -6,6 +6,14 @@ was, bit for bit. Record them before moving code, check them after::
     python benchmarks/golden_images.py --write docs/golden-images.json
     python benchmarks/golden_images.py --check docs/golden-images.json
 
+The digests are those of one machine. Recorded on one 2-core VM and checked on another
+(an AMD EPYC), 16 of the 21 differed with the code unchanged; the 5 that agreed
+(albedo, normal, ao, ao-stratified, randomwalk of the default scene) depend on a hit
+only through which surface it is or whether a ray is blocked, the others on where the
+hit lies. The likely cause is Embree, which picks its traversal kernels for the CPU
+(AVX-512, AVX2, ...) and whose float32 hits then differ in the last bits. Check on the
+machine that recorded them, or record before and check after on the same one.
+
 The set: the default scene with every registered integrator, the Bitterli Cornell box
 from its pbrt-v4 and Mitsuba 3 files, veach-mis, a bump-mapped scene (height map,
 derivative-map method and a normal-mapped glTF asset), a textured glTF asset, an
