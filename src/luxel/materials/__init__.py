@@ -17,8 +17,13 @@ type name        class               model                           delta?
 ``diffuse``      :class:`Diffuse`    Lambert                         no
 ``blinn_phong``  :class:`BlinnPhong` normalised Blinn-Phong + Lambert no
 ``mirror``       :class:`Mirror`     ideal specular reflection       yes
-``dielectric``   :class:`Dielectric` smooth Fresnel interface        yes
+``dielectric``   :class:`Dielectric` Fresnel interface, smooth or    when alpha < 1e-3
+                                     GGX/Beckmann rough (Walter 07)
 ``conductor``    :class:`Conductor`  GGX/Beckmann metal, complex F    when alpha < 1e-3
+``thin_          :class:`ThinDie-    thin slab: mirror + straight     yes
+dielectric``     lectric`            through, inner reflections
+``diffuse_       :class:`Diffuse-    Lambert reflection + Lambert     no
+transmission``   Transmission`       transmission
 ================ =================== =============================== =================
 
 Reflection-only materials are two-sided (they mirror wo and wi to +z when wo.z < 0 and
@@ -55,7 +60,12 @@ from luxel.materials.bsdf import (
 from luxel.materials.conductor import MAT_CONDUCTOR, Conductor
 from luxel.materials.dielectric import MAT_DIELECTRIC, Dielectric
 from luxel.materials.diffuse import MAT_DIFFUSE, Diffuse
+from luxel.materials.diffuse_transmission import (
+    MAT_DIFFUSE_TRANSMISSION,
+    DiffuseTransmission,
+)
 from luxel.materials.mirror import MAT_MIRROR, Mirror
+from luxel.materials.thin_dielectric import MAT_THIN_DIELECTRIC, ThinDielectric
 
 __all__ = [
     "BSDF",
@@ -64,11 +74,15 @@ __all__ = [
     "MAT_MIRROR",
     "MAT_DIELECTRIC",
     "MAT_CONDUCTOR",
+    "MAT_THIN_DIELECTRIC",
+    "MAT_DIFFUSE_TRANSMISSION",
     "Diffuse",
     "BlinnPhong",
     "Mirror",
     "Dielectric",
     "Conductor",
+    "ThinDielectric",
+    "DiffuseTransmission",
     "Material",
     "MATERIALS",
     "make_material",

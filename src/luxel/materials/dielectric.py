@@ -92,6 +92,7 @@ from luxel.util.vecmath import dot, neg, normalize
 __all__ = [
     "MAT_DIELECTRIC",
     "IOR_TABLE",
+    "ior_value",
     "Dielectric",
     "dielectric_eval",
     "dielectric_pdf",
@@ -144,8 +145,8 @@ IOR_TABLE: dict[str, float] = {
 }
 
 
-def _ior(name: str, value: float | str) -> float:
-
+def ior_value(name: str, value: float | str) -> float:
+    """An index of refraction given as a number (> 0) or a name of ``IOR_TABLE``."""
     if isinstance(value, str):
         try:
             return IOR_TABLE[value.lower()]
@@ -173,8 +174,8 @@ class Dielectric:
 
     def __post_init__(self) -> None:
 
-        object.__setattr__(self, "int_ior", _ior("int_ior", self.int_ior))
-        object.__setattr__(self, "ext_ior", _ior("ext_ior", self.ext_ior))
+        object.__setattr__(self, "int_ior", ior_value("int_ior", self.int_ior))
+        object.__setattr__(self, "ext_ior", ior_value("ext_ior", self.ext_ior))
         for name in ("specular_reflectance", "specular_transmittance"):
             object.__setattr__(self, name, rgb(name, getattr(self, name), hi=1.0))
         if self.distribution not in DISTRIBUTIONS:

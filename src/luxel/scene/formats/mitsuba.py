@@ -59,7 +59,7 @@ Plugins
     ``bsdf``           ``diffuse``, ``twosided`` (unwrapped: luxel's reflective materials
                        are two-sided), ``conductor``, ``roughconductor``, ``dielectric``,
                        ``roughdielectric`` (Walter et al.'s rough interface, GGX or
-                       Beckmann), ``thindielectric`` (a smooth dielectric, warned),
+                       Beckmann), ``thindielectric``,
                        ``plastic``/``roughplastic`` (Blinn-Phong, warned),
                        ``bumpmap``/``normalmap``/``mask`` (the nested BSDF, warned)
     ``texture``        ``bitmap`` (filename, raw, filter_type, to_uv scale and offset),
@@ -106,6 +106,7 @@ from luxel.materials import (
     Dielectric,
     Diffuse,
     Mirror,
+    ThinDielectric,
 )
 from luxel.materials.conductor import METALS
 from luxel.scene.model import MaterialEntry, RenderSettings, Scene, Shape
@@ -1051,7 +1052,16 @@ class _Loader:
             refl, refl_tex = p.color_or_texture("specular_reflectance", 1.0, self)
             trans, trans_tex = p.color_or_texture("specular_transmittance", 1.0, self)
             if kind == "thindielectric":
-                node.warn("thin dielectric approximated by a smooth dielectric interface")
+                return MaterialEntry.textured(
+                    ThinDielectric(
+                        int_ior=int_ior,
+                        ext_ior=ext_ior,
+                        specular_reflectance=refl,
+                        specular_transmittance=trans,
+                    ),
+                    specular_reflectance=refl_tex,
+                    specular_transmittance=trans_tex,
+                )
             rough: dict[str, Any] = {}
             if kind == "roughdielectric":
                 rough["distribution"] = p.string("distribution", "beckmann")

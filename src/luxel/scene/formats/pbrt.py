@@ -30,7 +30,8 @@ and the directive; approximations are one-line :class:`~luxel.errors.LuxelWarnin
     Integrator          path, volpath (warned) -> path, ambientocclusion -> ao,
                         simplepath/randomwalk -> randomwalk; maxdepth -> max_depth + 1
     Shape               trianglemesh, plymesh, sphere, disk, bilinearmesh (as triangles)
-    Material            diffuse, conductor, dielectric (smooth or rough, GGX),
+    Material            diffuse, conductor (eta/k, or reflectance), dielectric
+                        (smooth or rough, GGX), thindielectric, diffusetransmission,
                         coateddiffuse (as blinn_phong),
                         interface / "" (no surface)
     Texture             imagemap, checkerboard, scale, constant
@@ -56,7 +57,14 @@ from luxel.io.access import admit, once, resolved
 from luxel.io.images import read_image
 from luxel.io.meshes import load_mesh
 from luxel.lights import LIGHT_SAMPLERS, ConstantEnvironment, ImageEnvironment, PointLight
-from luxel.materials import BlinnPhong, Conductor, Dielectric, Diffuse
+from luxel.materials import (
+    BlinnPhong,
+    Conductor,
+    Dielectric,
+    Diffuse,
+    DiffuseTransmission,
+    ThinDielectric,
+)
 from luxel.materials.conductor import METALS
 from luxel.scene.formats.pbrt_tokens import Token, tokenize
 from luxel.scene.model import MaterialEntry, RenderSettings, Scene, Shape
@@ -1131,23 +1139,33 @@ class _Loader:
             return MaterialEntry.textured(Diffuse(reflectance=rgb), reflectance=tex)
         if kind == "conductor":
             ax, ay = self._roughness(d, p)
-            metal, eta, k = self._conductor_ior(d, p)
             fields: dict[str, Any] = {"alpha": ax, "alpha_x": ax, "alpha_y": ay}
+            if p.has("reflectance"):
+                return self._conductor_reflectance(d, p, fields)
+            metal, eta, k = self._conductor_ior(d, p)
             if metal is not None:
                 fields["material"] = metal
             else:
                 fields.update(eta=eta, k=k)
             return MaterialEntry(Conductor(**fields))
+        if kind == "thindielectric":
+            return MaterialEntry(ThinDielectric(int_ior=self._eta(p), ext_ior=1.0))
+        if kind == "diffusetransmission":
+            scale = self._float(d, p, "scale", 1.0)
+            r, r_tex = self._color(d, p, "reflectance", (0.25, 0.25, 0.25))
+            t, t_tex = self._color(d, p, "transmittance", (0.25, 0.25, 0.25))
+            if scale != 1.0 and (r_tex is not None or t_tex is not None):
+                self._warn(d, f'"scale" {scale:g} not applied to the textured colours')
+            r = tuple(min(1.0, c * scale) for c in r)
+            t = tuple(min(1.0, c * scale) for c in t)
+            return MaterialEntry.textured(
+                DiffuseTransmission(reflectance=r, transmittance=t),
+                reflectance=r_tex,
+                transmittance=t_tex,
+            )
         if kind == "dielectric":
             ax, ay = self._roughness(d, p)
-            eta_p = p.get("eta", "float", "spectrum")
-            ior: float = 1.5
-            if eta_p is not None:
-                ior = (
-                    float(eta_p.values[0])
-                    if eta_p.type == "float"
-                    else _spectrum_rgb(eta_p, "ior", p)[1]
-                )
+            ior = self._eta(p)
             # pbrt-v4's DielectricBxDF: GGX (Trowbridge-Reitz), smooth below its
             # EffectivelySmooth threshold, which is luxel's SMOOTH_ALPHA.
             return MaterialEntry(
@@ -1182,13 +1200,46 @@ class _Loader:
             )
         raise self._error(d, f'unsupported material type "{kind}"')
 
+    def _eta(self, p: _Params) -> float:
+        """A dielectric's "eta" (float or spectrum; pbrt-v4's default 1.5)."""
+        eta_p = p.get("eta", "float", "spectrum")
+        if eta_p is None:
+            return 1.5
+        if eta_p.type == "float":
+            return float(eta_p.values[0])
+        return _spectrum_rgb(eta_p, "ior", p)[1]
+
+    def _conductor_reflectance(
+        self, d: Directive, p: _Params, fields: dict[str, Any]
+    ) -> MaterialEntry:
+        """pbrt-v4's artist-friendly conductor: eta = 1 and k = 2 sqrt(r) / sqrt(1 - r),
+        the complex IOR whose Fresnel reflectance at normal incidence is r
+        (``ConductorMaterial::GetBxDF``)."""
+        rgb, tex = self._color(d, p, "reflectance", (1.0, 1.0, 1.0))
+        for other in ("eta", "k"):
+            if p.has(other):
+                p.get(other)
+                self._warn(d, f'"{other}" ignored: "reflectance" is given (as pbrt-v4)')
+        if tex is None:
+            r = [min(max(c, 0.0), 0.9999) for c in rgb]  # r = 1 would need k = inf
+            k = tuple(2.0 * math.sqrt(c) / math.sqrt(1.0 - c) for c in r)
+            return MaterialEntry(Conductor(eta=(1.0, 1.0, 1.0), k=k, **fields))
+        # Per-texel eta and k are not texturable: the texture tints an almost perfect
+        # reflector (F = 0.9999 at normal incidence), so pbrt's brightening toward
+        # grazing angles is lost.
+        self._warn(
+            d,
+            'textured conductor "reflectance" approximated by a tint of a perfect '
+            "reflector (no Fresnel brightening at grazing angles)",
+        )
+        return MaterialEntry.textured(
+            Conductor(eta=(1.0, 1.0, 1.0), k=(200.0, 200.0, 200.0), **fields),
+            specular_reflectance=tex,
+        )
+
     def _conductor_ior(
         self, d: Directive, p: _Params
     ) -> tuple[str | None, RGB | None, RGB | None]:
-        if p.has("reflectance"):
-            raise self._error(
-                d, 'conductor "reflectance" (artist model) is not supported; use eta/k'
-            )
         names: dict[str, str | None] = {}
         values: dict[str, RGB | None] = {}
         for key in ("eta", "k"):

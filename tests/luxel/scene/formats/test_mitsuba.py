@@ -12,7 +12,14 @@ import luxel
 from luxel.errors import LuxelError, LuxelWarning
 from luxel.film.filters import BoxFilter, GaussianFilter, TentFilter
 from luxel.lights import ConstantEnvironment, ImageEnvironment, PointLight
-from luxel.materials import BlinnPhong, Conductor, Dielectric, Diffuse, Mirror
+from luxel.materials import (
+    BlinnPhong,
+    Conductor,
+    Dielectric,
+    Diffuse,
+    Mirror,
+    ThinDielectric,
+)
 from luxel.scene.formats.mitsuba import load_mitsuba
 from luxel.util import transform as tf
 
@@ -441,8 +448,13 @@ def test_dielectrics(tmp_path):
         '<float name="ext_ior" value="1.0"/></bsdf>',
     ).material
     assert m == Dielectric(int_ior="water", ext_ior=1.0)
-    with pytest.warns(LuxelWarning, match="thin dielectric approximated"):
-        material(tmp_path, '<bsdf type="thindielectric"/>')
+    thin = material(
+        tmp_path,
+        '<bsdf type="thindielectric"><rgb name="specular_transmittance" '
+        'value="0.5, 0.6, 0.7"/></bsdf>',
+    ).material
+    assert thin == ThinDielectric(int_ior="bk7", ext_ior="air",
+                                  specular_transmittance=(0.5, 0.6, 0.7))  # fmt: skip
     rough = material(
         tmp_path,
         '<bsdf type="roughdielectric"><float name="alpha" value="0.3"/></bsdf>',

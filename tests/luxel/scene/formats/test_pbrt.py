@@ -13,7 +13,14 @@ from hypothesis import strategies as st
 import luxel
 from luxel.errors import LuxelError, LuxelWarning
 from luxel.lights import ConstantEnvironment, ImageEnvironment, PointLight
-from luxel.materials import BlinnPhong, Conductor, Dielectric, Diffuse
+from luxel.materials import (
+    BlinnPhong,
+    Conductor,
+    Dielectric,
+    Diffuse,
+    DiffuseTransmission,
+    ThinDielectric,
+)
 from luxel.scene.compile import compile_scene
 from luxel.scene.formats.pbrt import (
     equal_area_sphere_to_square,
@@ -506,6 +513,33 @@ def test_materials(tmp_path: Path) -> None:
     assert "smooth dielectric" not in text
     assert "coateddiffuse approximated by blinn_phong" in text
     assert isinstance(m[1].material, Conductor)
+
+
+def test_thin_and_diffuse_transmission_and_conductor_reflectance(tmp_path: Path) -> None:
+    m = _materials(
+        tmp_path,
+        'Material "thindielectric" "float eta" 1.33\n'
+        + QUAD
+        + 'Material "diffusetransmission" "rgb reflectance" [.2 .3 .4] '
+        '"rgb transmittance" [.5 .5 .5] "float scale" 1.5\n'
+        + QUAD
+        + 'Material "diffusetransmission"\n'
+        + QUAD
+        + 'Material "conductor" "rgb reflectance" [.9 .5 .2] "float roughness" 0.01\n'
+        + QUAD,
+    )
+    assert m[0].material == ThinDielectric(int_ior=1.33, ext_ior=1.0)
+    dt = m[1].material
+    assert isinstance(dt, DiffuseTransmission)
+    np.testing.assert_allclose(dt.reflectance, (0.3, 0.45, 0.6))
+    np.testing.assert_allclose(dt.transmittance, (0.75, 0.75, 0.75))
+    assert m[2].material == DiffuseTransmission()  # pbrt-v4's defaults 0.25, 0.25
+    # The artist-friendly conductor: eta 1, k = 2 sqrt(r) / sqrt(1 - r), so that the
+    # Fresnel reflectance at normal incidence is r.
+    c = m[3].material
+    assert c.eta == (1.0, 1.0, 1.0) and math.isclose(c.alpha_x, 0.1)
+    for r, k in zip((0.9, 0.5, 0.2), c.k, strict=True):
+        assert math.isclose(((1 - 1) ** 2 + k * k) / ((1 + 1) ** 2 + k * k), r)
 
 
 def test_interface_and_unknown_material(tmp_path: Path) -> None:
