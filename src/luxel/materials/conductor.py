@@ -21,6 +21,9 @@ distribution : {"ggx", "beckmann"}, default "ggx"
     Microfacet normal distribution. GGX (pbrt-v4's only choice) has long tails around
     highlights; Beckmann (Mitsuba 3's default for ``roughconductor``) falls off like a
     Gaussian, so the same alpha gives a tighter halo.
+masking : {"correlated", "separable"}, default "correlated"
+    Smith masking-shadowing: height-correlated (pbrt-v4) or G1 G1 (Mitsuba 3), see
+    :mod:`luxel.materials.microfacet`.
 alpha : float, default 0.1
     Width alpha >= 0 (not squared: a Disney/Unreal "roughness" r is alpha = r^2).
     Below ``SMOOTH_ALPHA`` = 1e-3 the conductor is a smooth, delta (mirror-like) surface.
@@ -34,7 +37,8 @@ specular_reflectance : rgb or float, default (1.0, 1.0, 1.0)
 Row layout (``mat_params[m]``, ``LAYOUT``)
     ``TINT`` specular_reflectance (3 cells, texturable, the base colour), ``ETA`` (3),
     ``K`` (3), ``ALPHA_X``, ``ALPHA_Y``, ``DISTRIBUTION`` (``microfacet.GGX`` /
-    ``microfacet.BECKMANN``). The widths are not texturable yet: the kernel relies on
+    ``microfacet.BECKMANN``), ``MASKING`` (``microfacet.CORRELATED`` /
+    ``SEPARABLE``). The widths are not texturable yet: the kernel relies on
     ``params()`` widening a rough lobe's narrow axis.
 
 Sampling
@@ -63,10 +67,11 @@ from luxel.materials.bsdf import register_material
 from luxel.materials.fresnel import fresnel_conductor
 from luxel.materials.microfacet import (
     DISTRIBUTIONS,
+    MASKINGS,
     SMOOTH_ALPHA,
     ggx_is_smooth,
     mf_d,
-    mf_g2,
+    mf_g,
     mf_pdf,
     mf_sample,
 )
@@ -89,6 +94,7 @@ K = 6
 ALPHA_X = 9
 ALPHA_Y = 10
 DISTRIBUTION = 11
+MASKING = 12
 LAYOUT = Layout(
     MAT_PARAMS,
     [
@@ -98,6 +104,7 @@ LAYOUT = Layout(
         Param("alpha_x", ALPHA_X),
         Param("alpha_y", ALPHA_Y),
         Param("distribution", DISTRIBUTION),
+        Param("masking", MASKING),
     ],
 )
 
@@ -133,6 +140,7 @@ class Conductor:
     alpha_y: float | None = None
     specular_reflectance: RGB = (1.0, 1.0, 1.0)
     distribution: str = "ggx"
+    masking: str = "correlated"
 
     tag: ClassVar[int]  # set by the registration below
 
@@ -152,6 +160,10 @@ class Conductor:
             eta = rgb("eta", self.eta, lo=0.0, lo_open=True)
         if self.k is not None:
             k = rgb("k", self.k)
+        if self.masking not in MASKINGS:
+            raise LuxelError(
+                f"unknown 'masking' {self.masking!r}; known: " + ", ".join(MASKINGS)
+            )
         if self.distribution not in DISTRIBUTIONS:
             raise LuxelError(
                 f"unknown 'distribution' {self.distribution!r}; known: "
@@ -194,6 +206,7 @@ class Conductor:
             alpha_x=ax,
             alpha_y=ay,
             distribution=DISTRIBUTIONS[self.distribution],
+            masking=MASKINGS[self.masking],
         )
 
 
@@ -215,7 +228,8 @@ def _eval_upper(params, wo, wi):
     h = normalize((wo[0] + wi[0], wo[1] + wi[1], wo[2] + wi[2]))
     woh = wo[0] * h[0] + wo[1] * h[1] + wo[2] * h[2]
     F = _fresnel_rgb(params, woh)
-    s = mf_d(dist, h, ax, ay) * mf_g2(dist, wo, wi, ax, ay) / (4.0 * wo[2] * wi[2])
+    G = mf_g(dist, params[MASKING], wo, wi, ax, ay)
+    s = mf_d(dist, h, ax, ay) * G / (4.0 * wo[2] * wi[2])
     return (params[TINT] * F[0] * s, params[TINT + 1] * F[1] * s,
             params[TINT + 2] * F[2] * s)  # fmt: skip
 

@@ -46,12 +46,16 @@ alpha_x, alpha_y : float, default ``alpha``
 distribution : {"ggx", "beckmann"}, default "ggx"
     pbrt-v4 has GGX (Trowbridge-Reitz) only; Mitsuba 3's ``roughdielectric`` defaults to
     Beckmann.
+masking : {"correlated", "separable"}, default "correlated"
+    Smith masking-shadowing: height-correlated (pbrt-v4) or G1 G1 (Mitsuba 3), see
+    :mod:`luxel.materials.microfacet`.
 
 Row layout (``mat_params[m]``, ``LAYOUT``)
     ``TRANSMITTANCE`` specular_transmittance (3 cells, texturable, the base colour),
     ``REFLECTANCE`` specular_reflectance (3 cells, texturable), ``INT_IOR``,
     ``EXT_IOR``, ``ETA`` = int_ior / ext_ior, ``ALPHA_X``, ``ALPHA_Y``,
-    ``DISTRIBUTION`` (``microfacet.GGX`` / ``microfacet.BECKMANN``).
+    ``DISTRIBUTION`` (``microfacet.GGX`` / ``microfacet.BECKMANN``), ``MASKING``
+    (``microfacet.CORRELATED`` / ``microfacet.SEPARABLE``).
 
 Sampling (smooth)
     Delta lobes only. Reflection is chosen with probability F (returned as ``pdf``),
@@ -78,10 +82,11 @@ from luxel.materials.bsdf import register_material
 from luxel.materials.fresnel import fresnel_dielectric, refract, refract_about
 from luxel.materials.microfacet import (
     DISTRIBUTIONS,
+    MASKINGS,
     SMOOTH_ALPHA,
     ggx_is_smooth,
     mf_d,
-    mf_g2,
+    mf_g,
     mf_pdf,
     mf_sample,
 )
@@ -107,6 +112,7 @@ ETA = 8
 ALPHA_X = 9
 ALPHA_Y = 10
 DISTRIBUTION = 11
+MASKING = 12
 LAYOUT = Layout(
     MAT_PARAMS,
     [
@@ -118,6 +124,7 @@ LAYOUT = Layout(
         Param("alpha_x", ALPHA_X),
         Param("alpha_y", ALPHA_Y),
         Param("distribution", DISTRIBUTION),
+        Param("masking", MASKING),
     ],
 )
 
@@ -169,6 +176,7 @@ class Dielectric:
     alpha_x: float | None = None
     alpha_y: float | None = None
     distribution: str = "ggx"
+    masking: str = "correlated"
 
     tag: ClassVar[int]  # set by the registration below
 
@@ -178,6 +186,10 @@ class Dielectric:
         object.__setattr__(self, "ext_ior", ior_value("ext_ior", self.ext_ior))
         for name in ("specular_reflectance", "specular_transmittance"):
             object.__setattr__(self, name, rgb(name, getattr(self, name), hi=1.0))
+        if self.masking not in MASKINGS:
+            raise LuxelError(
+                f"unknown 'masking' {self.masking!r}; known: " + ", ".join(MASKINGS)
+            )
         if self.distribution not in DISTRIBUTIONS:
             raise LuxelError(
                 f"unknown 'distribution' {self.distribution!r}; known: "
@@ -220,6 +232,7 @@ class Dielectric:
             alpha_x=ax,
             alpha_y=ay,
             distribution=DISTRIBUTIONS[self.distribution],
+            masking=MASKINGS[self.masking],
         )
 
 
@@ -262,7 +275,7 @@ def _rough_eval_pdf(params, wo, wi):
     cos_im = dot(wi, m)
     F = fresnel_dielectric(cos_om, params[ETA])
     D = mf_d(dist, m, ax, ay)
-    G = mf_g2(dist, wo, wi, ax, ay)
+    G = mf_g(dist, params[MASKING], wo, wi, ax, ay)
     # Density of m: sampled as seen from wo's side (the distribution is symmetric).
     pdf_m = mf_pdf(dist, wo if wo[2] > 0.0 else neg(wo), m, ax, ay)
     cos_cos = abs(wo[2] * wi[2])

@@ -28,8 +28,13 @@ Functions
     Lambda (eq. 27 with the erf, not the rational fit), and sampling of D(h) cos theta_h
     (eq. 28, anisotropic form), which is exact but, unlike visible-normal sampling,
     wastes the samples whose microfacet faces away from ``wo``.
-``mf_d`` / ``mf_g2`` / ``mf_sample`` / ``mf_pdf``
+``mf_d`` / ``mf_g2`` / ``mf_g`` / ``mf_sample`` / ``mf_pdf``
     Dispatch on the distribution id ``GGX`` / ``BECKMANN`` stored in a material's row.
+    ``mf_g`` is the masking-shadowing a material's row asks for: height-correlated
+    (``CORRELATED``, pbrt-v4's choice: G2 above) or separable, G1(wo) G1(wi)
+    (``SEPARABLE``, Mitsuba 3's choice), which ignores that a microfacet masked from
+    one direction tends to be shadowed from the other and so darkens rough surfaces a
+    little more toward grazing angles (Heitz 2014, section 6).
     ``mf_sample`` draws visible normals for GGX and D cos theta_h for Beckmann;
     ``mf_pdf`` is the matching density of ``h`` in solid angle.
 
@@ -51,6 +56,10 @@ from luxel.util.vecmath import cross, normalize
 
 __all__ = [
     "SMOOTH_ALPHA",
+    "CORRELATED",
+    "SEPARABLE",
+    "MASKINGS",
+    "mf_g",
     "GGX",
     "BECKMANN",
     "DISTRIBUTIONS",
@@ -81,6 +90,11 @@ GGX = 0
 BECKMANN = 1
 #: Scene-file names of the distributions.
 DISTRIBUTIONS = {"ggx": GGX, "beckmann": BECKMANN}
+
+CORRELATED = 0
+SEPARABLE = 1
+#: Masking-shadowing forms by the name materials take (module docstring).
+MASKINGS = {"correlated": CORRELATED, "separable": SEPARABLE}
 
 
 @device
@@ -230,6 +244,20 @@ def mf_g2(dist, wo, wi, alpha_x, alpha_y):
         )
         return 1.0 / (1.0 + lam)
     return ggx_g2(wo, wi, alpha_x, alpha_y)
+
+
+@device
+def mf_g(dist, masking, wo, wi, alpha_x, alpha_y):
+    """The masking-shadowing ``masking`` (``CORRELATED`` or ``SEPARABLE``) of either D."""
+    if masking != SEPARABLE:
+        return mf_g2(dist, wo, wi, alpha_x, alpha_y)
+    if dist == BECKMANN:
+        lo = beckmann_lambda(wo, alpha_x, alpha_y)
+        li = beckmann_lambda(wi, alpha_x, alpha_y)
+    else:
+        lo = ggx_lambda(wo, alpha_x, alpha_y)
+        li = ggx_lambda(wi, alpha_x, alpha_y)
+    return 1.0 / ((1.0 + lo) * (1.0 + li))
 
 
 @device

@@ -240,3 +240,18 @@ def test_dataclass():
     with pytest.raises(LuxelError, match="'k'"):
         Conductor(k=(1.0, -1.0, 1.0))
     assert math.isfinite(Conductor(alpha=5.0).params()[9])
+
+
+@pytest.mark.parametrize("distribution", ["ggx", "beckmann"])
+def test_separable_masking_passes_the_registry_checks(bk, distribution):
+    # Mitsuba 3's masking (G1 G1): furnace, chi-square, consistency, reciprocity.
+    bk.check_material(
+        Conductor(alpha=0.4, distribution=distribution, masking="separable"), n=60_000
+    )
+
+
+def test_separable_masking_is_darker_at_grazing_angles(bk):
+    wo = bk.direction(80.0)
+    sep = bk.albedo_sampled(Conductor(alpha=0.5, masking="separable"), wo, 60_000, seed=1)
+    cor = bk.albedo_sampled(Conductor(alpha=0.5), wo, 60_000, seed=1)
+    assert np.all(sep[0] < cor[0])

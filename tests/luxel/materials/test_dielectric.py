@@ -215,3 +215,10 @@ def test_rough_parameters_are_checked():
     assert Dielectric(alpha=1e-4).smooth and not Dielectric(alpha_x=0.2).smooth
     row = Dielectric(alpha_x=0.2, alpha_y=0.0).params()
     assert row[LAYOUT.offset("alpha_y")] > 0.0  # a rough lobe's thin axis is widened
+
+
+def test_rough_with_mitsubas_separable_masking(bk):
+    bk.check_material(Dielectric(alpha=0.3, distribution="beckmann", masking="separable"),
+                      n=60_000)  # fmt: skip
+    with pytest.raises(LuxelError, match="masking"):
+        Dielectric(alpha=0.3, masking="uncorrelated")

@@ -62,13 +62,19 @@ def test_tags_and_registry():
         3,
         4,
     )
-    assert {p.name: p.cls.tag for p in MATERIALS} == {
+    tags = {p.name: p.cls.tag for p in MATERIALS}
+    # The first five keep their fixed tags; later plugins take the next free ones.
+    assert {
+        name: tags[name]
+        for name in ("diffuse", "blinn_phong", "mirror", "dielectric", "conductor")
+    } == {  # fmt: skip
         "diffuse": MAT_DIFFUSE,
         "blinn_phong": MAT_BLINN_PHONG,
         "mirror": MAT_MIRROR,
         "dielectric": MAT_DIELECTRIC,
         "conductor": MAT_CONDUCTOR,
     }
+    assert all(p.cls.tag == p.tag for p in MATERIALS)
     assert len({p.tag for p in MATERIALS}) == len(MATERIALS)
 
 

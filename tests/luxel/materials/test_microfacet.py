@@ -11,7 +11,9 @@ from scipy import integrate
 
 from luxel.materials.microfacet import (
     BECKMANN,
+    CORRELATED,
     GGX,
+    SEPARABLE,
     beckmann_d,
     beckmann_lambda,
     beckmann_sample,
@@ -21,6 +23,7 @@ from luxel.materials.microfacet import (
     ggx_lambda,
     ggx_sample_visible,
     ggx_visible_pdf,
+    mf_g,
     mf_g2,
     mf_pdf,
 )
@@ -236,3 +239,17 @@ def test_beckmann_pdf_rejects_normals_facing_away():
     assert wo[0] * h[0] + wo[1] * h[1] + wo[2] * h[2] < 0.0
     assert mf_pdf(BECKMANN, wo, h, 0.5, 0.5) == 0.0
     assert mf_pdf(GGX, wo, h, 0.5, 0.5) == 0.0
+
+
+@pytest.mark.parametrize("dist", [GGX, BECKMANN])
+def test_separable_masking_is_the_product_and_below_the_correlated(dist):
+    # G1(wo) G1(wi) <= 1 / (1 + L(wo) + L(wi)) since (1 + a)(1 + b) >= 1 + a + b
+    # (Heitz 2014, section 6); equal where one direction is unmasked.
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        wo, wi = (tuple(v / np.linalg.norm(v)) for v in np.abs(rng.normal(size=(2, 3))))
+        sep = mf_g(dist, SEPARABLE, wo, wi, 0.3, 0.2)
+        cor = mf_g(dist, CORRELATED, wo, wi, 0.3, 0.2)
+        assert sep <= cor + 1e-15
+        g1 = mf_g(dist, SEPARABLE, wo, (0.0, 0.0, 1.0), 0.3, 0.2)
+        assert g1 == pytest.approx(mf_g(dist, CORRELATED, wo, (0.0, 0.0, 1.0), 0.3, 0.2))

@@ -1064,6 +1064,7 @@ class _Loader:
                 )
             rough: dict[str, Any] = {}
             if kind == "roughdielectric":
+                rough["masking"] = "separable"  # Mitsuba's G: smith_g1 x smith_g1
                 rough["distribution"] = p.string("distribution", "beckmann")
                 if rough["distribution"] not in ("beckmann", "ggx"):
                     raise p.error(
@@ -1145,6 +1146,7 @@ class _Loader:
                 alpha_y=alpha_y,
                 specular_reflectance=spec,
                 distribution=distribution,
+                masking="separable",  # Mitsuba's G: smith_g1 x smith_g1
             ),
             specular_reflectance=tex,
         )
@@ -1263,14 +1265,20 @@ class _Loader:
         m = p.transform()
         flip = p.boolean("flip_normals", False)
         bsdf = p.child("bsdf")
+        emitters = p.children("emitter")
         if bsdf is None:
-            if "default" not in self.materials:
-                self.materials["default"] = MaterialEntry(Diffuse(reflectance=(0.5,) * 3))
-            material = "default"
+            # Mitsuba 3's default BSDF: diffuse 0.5, black on an emitter (an area
+            # light without a BSDF reflects nothing; the Shape constructor in
+            # Mitsuba's render library).
+            emits = any(e.type == "area" for e in emitters)
+            material = "default-emitter" if emits else "default"
+            if material not in self.materials:
+                grey = 0.0 if emits else 0.5
+                self.materials[material] = MaterialEntry(Diffuse(reflectance=(grey,) * 3))
         else:
             material = self.material(bsdf, f"{name}.bsdf")
         emission = None
-        for emitter in p.children("emitter"):
+        for emitter in emitters:
             if emitter.type != "area":
                 raise emitter.error("only an area emitter can be attached to a shape")
             if emission is not None:

@@ -411,7 +411,7 @@ def test_conductors(tmp_path):
     m = material(
         tmp_path, '<bsdf type="conductor"><string name="material" value="Au"/></bsdf>'
     ).material
-    assert m == Conductor(material="Au", alpha=0.0)
+    assert m == Conductor(material="Au", alpha=0.0, masking="separable")
     m = material(
         tmp_path,
         '<bsdf type="roughconductor"><string name="distribution" '
@@ -420,7 +420,7 @@ def test_conductors(tmp_path):
         'value="3 2.5 2"/></bsdf>',
     ).material
     assert (m.alpha_x, m.alpha_y, m.eta, m.k) == (0.2, 0.05, (0.2, 0.9, 1.1), (3, 2.5, 2))
-    assert m.distribution == "ggx"
+    assert m.distribution == "ggx" and m.masking == "separable"  # Mitsuba's G1 G1
     # Mitsuba's default distribution is Beckmann, and luxel has it.
     m = material(
         tmp_path,
@@ -460,7 +460,7 @@ def test_dielectrics(tmp_path):
         '<bsdf type="roughdielectric"><float name="alpha" value="0.3"/></bsdf>',
     ).material
     assert rough == Dielectric(int_ior="bk7", ext_ior="air", alpha=0.3,
-                               distribution="beckmann")  # fmt: skip
+                               distribution="beckmann", masking="separable")  # fmt: skip
     aniso = material(
         tmp_path,
         '<bsdf type="roughdielectric"><string name="distribution" value="ggx"/>'
@@ -571,6 +571,18 @@ def test_checkerboard(tmp_path):
 
 
 # ---- Shapes and emitters ------------------------------------------------------------
+
+
+def test_an_emitter_without_a_bsdf_reflects_nothing(tmp_path):
+    # As Mitsuba 3 (found comparing renders: a grey light added 0.4 % to a scene).
+    s = load(
+        tmp_path,
+        '<shape type="rectangle"><emitter type="area"><rgb name="radiance" '
+        'value="1"/></emitter></shape><shape type="cube"/>',
+    )
+    light, cube = s.shapes
+    assert s.materials[light.material].material == Diffuse(reflectance=0.0)
+    assert s.materials[cube.material].material == Diffuse(reflectance=0.5)
 
 
 def test_canonical_shapes(tmp_path):
