@@ -108,7 +108,7 @@ from luxel.materials import (
     Mirror,
     ThinDielectric,
 )
-from luxel.materials.conductor import METALS
+from luxel.scene.formats.mitsuba_data import MITSUBA_CONDUCTORS
 from luxel.scene.model import MaterialEntry, RenderSettings, Scene, Shape
 from luxel.shapes.mesh import TriangleMesh, cube, disk, rectangle
 from luxel.textures import ImageTexture
@@ -1127,18 +1127,22 @@ class _Loader:
             # luxel needs eta > 0; with eta = 1e-4, k = 1, F = 1 to 4 digits.
             eta, k = (1e-4,) * 3, (1.0,) * 3
         if preset != "none" and eta is None:
-            presets = {n.lower(): n for n in METALS}
-            if preset.lower() not in presets:
+            # Mitsuba's own RGB values for its named metals (mitsuba_data), so that
+            # the colours are Mitsuba's; an eta of 0 (a clamped channel) becomes 1e-4,
+            # as for "none".
+            if preset not in MITSUBA_CONDUCTORS:
                 raise p.error(
-                    f"metal {preset!r} is not in luxel's table (known: "
-                    f"{', '.join(METALS)}, none; or give eta and k)",
+                    f"unknown conductor material {preset!r} (Mitsuba 3 has: "
+                    f"{', '.join(MITSUBA_CONDUCTORS)}, none; or give eta and k)",
                     "material",
                 )
+            m_eta, m_k = MITSUBA_CONDUCTORS[preset]
+            eta = tuple(max(c, 1e-4) for c in m_eta)
+            k = m_k if k is None else k
         if eta is not None and k is None or k is not None and eta is None:
             raise node.error("give both eta and k, or neither")
         return MaterialEntry.textured(
             Conductor(
-                material="Cu" if preset == "none" else preset,
                 eta=eta,
                 k=k,
                 alpha=alpha_x,

@@ -1202,12 +1202,10 @@ class _Loader:
 
     def _eta(self, p: _Params) -> float:
         """A dielectric's "eta" (float or spectrum; pbrt-v4's default 1.5)."""
-        eta_p = p.get("eta", "float", "spectrum")
-        if eta_p is None:
-            return 1.5
-        if eta_p.type == "float":
-            return float(eta_p.values[0])
-        return _spectrum_rgb(eta_p, "ior", p)[1]
+        eta_p = p.by_name.get("eta")
+        if eta_p is None or eta_p.type == "float":
+            return p.real("eta", 1.5)  # one number, checked
+        return _spectrum_rgb(p.get("eta", "spectrum"), "ior", p)[1]
 
     def _conductor_reflectance(
         self, d: Directive, p: _Params, fields: dict[str, Any]

@@ -21,6 +21,7 @@ from luxel.materials import (
     ThinDielectric,
 )
 from luxel.scene.formats.mitsuba import load_mitsuba
+from luxel.scene.formats.mitsuba_data import MITSUBA_CONDUCTORS
 from luxel.util import transform as tf
 
 SHAPE = '<shape type="rectangle"><bsdf type="diffuse"/></shape>'
@@ -411,7 +412,9 @@ def test_conductors(tmp_path):
     m = material(
         tmp_path, '<bsdf type="conductor"><string name="material" value="Au"/></bsdf>'
     ).material
-    assert m == Conductor(material="Au", alpha=0.0, masking="separable")
+    # Mitsuba's own RGB IOR of its named metals (mitsuba_data), not luxel's table.
+    eta, k = MITSUBA_CONDUCTORS["Au"]
+    assert m == Conductor(eta=eta, k=k, alpha=0.0, masking="separable")
     m = material(
         tmp_path,
         '<bsdf type="roughconductor"><string name="distribution" '
@@ -426,7 +429,8 @@ def test_conductors(tmp_path):
         tmp_path,
         '<bsdf type="roughconductor"><string name="material" value="Al"/></bsdf>',
     ).material
-    assert m.alpha == 0.1 and m.material == "Al" and m.distribution == "beckmann"
+    assert m.alpha == 0.1 and m.distribution == "beckmann"
+    assert (m.eta, m.k) == MITSUBA_CONDUCTORS["Al"]
     fails(
         tmp_path,
         '<shape type="cube"><bsdf type="roughconductor"><string name="distribution" '
@@ -436,9 +440,14 @@ def test_conductors(tmp_path):
     fails(
         tmp_path,
         '<shape type="cube"><bsdf type="conductor"><string name="material" '
-        'value="W"/></bsdf></shape>',
-        "not in luxel's table",
+        'value="Unobtainium"/></bsdf></shape>',
+        "unknown conductor material 'Unobtainium' (Mitsuba 3 has: a-C, Ag",
     )
+    # Every metal Mitsuba names imports (luxel's own table has eight).
+    w = material(
+        tmp_path, '<bsdf type="conductor"><string name="material" value="W"/></bsdf>'
+    ).material
+    assert (w.eta, w.k) == MITSUBA_CONDUCTORS["W"]
 
 
 def test_dielectrics(tmp_path):
