@@ -31,6 +31,10 @@ BSDFS: dict[str, str] = {
         '<bsdf type="diffuse"><rgb name="reflectance" value="0.7, 0.4, 0.2"/></bsdf>'
     ),
     "dielectric": '<bsdf type="dielectric"/>',
+    "thindielectric": (
+        '<bsdf type="thindielectric"><rgb name="specular_transmittance" '
+        'value="0.9, 0.7, 0.5"/></bsdf>'
+    ),
     "roughdielectric-beckmann-0.1": '<bsdf type="roughdielectric"/>',
     "roughdielectric-ggx-0.3": (
         '<bsdf type="roughdielectric"><string name="distribution" value="ggx"/>'
