@@ -44,6 +44,15 @@ BSDFS: dict[str, str] = {
         '<bsdf type="roughdielectric"><string name="distribution" value="ggx"/>'
         '<float name="alpha_u" value="0.35"/><float name="alpha_v" value="0.05"/></bsdf>'
     ),
+    "plastic": (
+        '<bsdf type="plastic"><rgb name="diffuse_reflectance" value="0.6, 0.2, 0.1"/>'
+        "</bsdf>"
+    ),
+    "plastic-nonlinear": (
+        '<bsdf type="plastic"><rgb name="diffuse_reflectance" value="0.6, 0.2, 0.1"/>'
+        '<boolean name="nonlinear" value="true"/><float name="int_ior" value="1.7"/>'
+        "</bsdf>"
+    ),
     "roughconductor-ggx-0.2": (
         '<bsdf type="roughconductor"><string name="material" value="Au"/>'
         '<string name="distribution" value="ggx"/><float name="alpha" value="0.2"/>'

@@ -24,6 +24,8 @@ type name        class               model                           delta?
 dielectric``     lectric`            through, inner reflections
 ``diffuse_       :class:`Diffuse-    Lambert reflection + Lambert     no
 transmission``   Transmission`       transmission
+``plastic``      :class:`Plastic`    Mitsuba's smooth plastic:        coat lobe only
+                                     Fresnel coat over Lambert
 ================ =================== =============================== =================
 
 Reflection-only materials are two-sided (they mirror wo and wi to +z when wo.z < 0 and
@@ -65,6 +67,7 @@ from luxel.materials.diffuse_transmission import (
     DiffuseTransmission,
 )
 from luxel.materials.mirror import MAT_MIRROR, Mirror
+from luxel.materials.plastic import MAT_PLASTIC, Plastic
 from luxel.materials.thin_dielectric import MAT_THIN_DIELECTRIC, ThinDielectric
 
 __all__ = [
@@ -76,6 +79,7 @@ __all__ = [
     "MAT_CONDUCTOR",
     "MAT_THIN_DIELECTRIC",
     "MAT_DIFFUSE_TRANSMISSION",
+    "MAT_PLASTIC",
     "Diffuse",
     "BlinnPhong",
     "Mirror",
@@ -83,6 +87,7 @@ __all__ = [
     "Conductor",
     "ThinDielectric",
     "DiffuseTransmission",
+    "Plastic",
     "Material",
     "MATERIALS",
     "make_material",

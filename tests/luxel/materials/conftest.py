@@ -185,8 +185,10 @@ def chi2_pvalue(
     a mismatched pdf is rejected.
     """
     wi, _, pdf, delta = sample(material, wo, n_samples, seed)
-    ok = pdf > 0.0
-    assert not delta[ok].any(), "chi-square needs a non-delta BSDF"
+    # Samples of a delta lobe (a coat's mirror) lie outside the density: they join the
+    # failed ones in the cell of the missing mass.
+    ok = (pdf > 0.0) & ~delta
+    assert ok.any(), "chi-square needs a BSDF with a non-delta lobe"
     cos = np.clip(wi[ok, 2], -1.0, 1.0)
     phi = np.mod(np.arctan2(wi[ok, 1], wi[ok, 0]), 2.0 * np.pi)
     observed, _, _ = np.histogram2d(
@@ -222,10 +224,13 @@ def chi2_pvalue(
     return float(stats.chisquare(obs, exp).pvalue)
 
 
-def albedo_sampled(material, wo, n: int, seed: int):
-    """Mean and standard error ``(3,)`` of f |cos theta_i| / pdf over ``bsdf_sample``."""
-    wi, f, pdf, _ = sample(material, wo, n, seed)
+def albedo_sampled(material, wo, n: int, seed: int, non_delta: bool = False):
+    """Mean and standard error ``(3,)`` of f |cos theta_i| / pdf over ``bsdf_sample``
+    (``non_delta``: the samples of delta lobes count as 0)."""
+    wi, f, pdf, delta = sample(material, wo, n, seed)
     ok = pdf > 0.0
+    if non_delta:
+        ok &= ~delta
     w = np.zeros((n, 3))
     w[ok] = f[ok] * np.abs(wi[ok, 2:3]) / pdf[ok, None]
     return w.mean(axis=0), w.std(axis=0, ddof=1) / math.sqrt(n)
@@ -242,7 +247,7 @@ def assert_sample_consistent(material, wo, n: int = 2000, seed: int = 7) -> None
     """Non-delta samples carry exactly ``bsdf_eval`` and ``bsdf_pdf`` of their wi."""
     wi, f, pdf, delta = sample(material, wo, n, seed)
     ok = (pdf > 0.0) & ~delta
-    assert ok.sum() > n // 2
+    assert ok.sum() > n // 5  # a coat may take most samples at grazing angles
     np.testing.assert_allclose(
         f[ok], evaluate(material, wo, wi[ok]), rtol=1e-9, atol=1e-12
     )
@@ -278,9 +283,11 @@ def check_material(material, *, n: int = 100_000) -> None:
             continue
         bk.assert_sample_consistent(material, wo)
         assert bk.chi2_pvalue(material, wo, n_samples=n) > bk.P_MIN, (material, theta)
+        # The non-delta lobes' albedo two ways (a delta lobe has no f to integrate).
+        nd, nd_err = bk.albedo_sampled(material, wo, n, seed=11, non_delta=True)
         ref, ref_err = bk.albedo_uniform(material, wo, 4 * n, seed=12)
-        tol = 5.0 * np.hypot(err, ref_err) + 1e-6
-        assert np.all(np.abs(mean - ref) <= tol), (material, theta, mean, ref)
+        tol = 5.0 * np.hypot(nd_err, ref_err) + 1e-6
+        assert np.all(np.abs(nd - ref) <= tol), (material, theta, nd, ref)
     if not delta:
         rng = np.random.default_rng(5)
         wo = bk.uniform_sphere(64, rng)

@@ -13,6 +13,7 @@ BSDFS = {
     "diffuse": '<bsdf type="diffuse"/>',
     "roughdielectric": '<bsdf type="roughdielectric"/>',
     "thindielectric": '<bsdf type="thindielectric"/>',
+    "plastic": '<bsdf type="plastic"><boolean name="nonlinear" value="true"/></bsdf>',
     "roughconductor": (
         '<bsdf type="roughconductor"><string name="material" value="Au"/>'
         '<float name="alpha" value="0.3"/></bsdf>'

@@ -60,7 +60,8 @@ Plugins
                        are two-sided), ``conductor``, ``roughconductor``, ``dielectric``,
                        ``roughdielectric`` (Walter et al.'s rough interface, GGX or
                        Beckmann), ``thindielectric``,
-                       ``plastic``/``roughplastic`` (Blinn-Phong, warned),
+                       ``plastic`` (Mitsuba's model), ``roughplastic`` (Blinn-Phong,
+                       warned),
                        ``bumpmap``/``normalmap``/``mask`` (the nested BSDF, warned)
     ``texture``        ``bitmap`` (filename, raw, filter_type, to_uv scale and offset),
                        ``checkerboard`` (color0, color1, to_uv scale)
@@ -106,6 +107,7 @@ from luxel.materials import (
     Dielectric,
     Diffuse,
     Mirror,
+    Plastic,
     ThinDielectric,
 )
 from luxel.scene.formats.mitsuba_data import MITSUBA_CONDUCTORS
@@ -1157,9 +1159,22 @@ class _Loader:
 
     def _plastic(self, node: _Node, p: _Params, kind: str) -> MaterialEntry:
         kd, tex = p.color_or_texture("diffuse_reflectance", 0.5, self)
-        spec = p.color("specular_reflectance", 1.0)
         int_ior = self._ior(p, "int_ior", "polypropylene")
         ext_ior = self._ior(p, "ext_ior", "air")
+        if kind == "plastic":  # Mitsuba's model, exactly (luxel.materials.plastic)
+            spec, spec_tex = p.color_or_texture("specular_reflectance", 1.0, self)
+            return MaterialEntry.textured(
+                Plastic(
+                    diffuse_reflectance=kd,
+                    specular_reflectance=spec,
+                    int_ior=int_ior,
+                    ext_ior=ext_ior,
+                    nonlinear=p.boolean("nonlinear", False),
+                ),
+                diffuse_reflectance=tex,
+                specular_reflectance=spec_tex,
+            )
+        spec = p.color("specular_reflectance", 1.0)
         p.ignore("nonlinear", "sample_visible")
         eta = _ior_value(int_ior, _PLASTIC_IOR) / _ior_value(ext_ior, 1.0)
         f0 = ((eta - 1.0) / (eta + 1.0)) ** 2

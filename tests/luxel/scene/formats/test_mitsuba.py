@@ -18,6 +18,7 @@ from luxel.materials import (
     Dielectric,
     Diffuse,
     Mirror,
+    Plastic,
     ThinDielectric,
 )
 from luxel.scene.formats.mitsuba import load_mitsuba
@@ -498,8 +499,14 @@ def test_plastic_warns_with_substitute(tmp_path):
     assert isinstance(m, BlinnPhong)
     np.testing.assert_allclose(m.specular, f0)
     np.testing.assert_allclose(m.diffuse, 0.5 * (1 - f0))
-    with pytest.warns(LuxelWarning, match="plastic approximated"):
-        material(tmp_path, '<bsdf type="plastic"/>')
+    # Smooth plastic is Mitsuba's model itself.
+    smooth = material(
+        tmp_path,
+        '<bsdf type="plastic"><rgb name="diffuse_reflectance" value="0.2, 0.3, 0.4"/>'
+        '<boolean name="nonlinear" value="true"/></bsdf>',
+    ).material
+    assert smooth == Plastic(diffuse_reflectance=(0.2, 0.3, 0.4), int_ior="polypropylene",
+                             ext_ior="air", nonlinear=True)  # fmt: skip
 
 
 @pytest.mark.parametrize("kind", ["bumpmap", "normalmap", "mask"])
