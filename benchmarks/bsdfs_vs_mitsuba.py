@@ -53,6 +53,12 @@ BSDFS: dict[str, str] = {
         '<boolean name="nonlinear" value="true"/><float name="int_ior" value="1.7"/>'
         "</bsdf>"
     ),
+    "blendbsdf": (
+        '<bsdf type="blendbsdf"><float name="weight" value="0.3"/>'
+        '<bsdf type="diffuse"><rgb name="reflectance" value="0.2, 0.6, 0.2"/></bsdf>'
+        '<bsdf type="roughconductor"><float name="alpha" value="0.15"/>'
+        '<string name="material" value="Cu"/></bsdf></bsdf>'
+    ),
     "roughconductor-ggx-0.2": (
         '<bsdf type="roughconductor"><string name="material" value="Au"/>'
         '<string name="distribution" value="ggx"/><float name="alpha" value="0.2"/>'

@@ -25,6 +25,7 @@ from luxel.cameras.perspective import WIDTH
 from luxel.integrators.common import shading_frame
 from luxel.kernel.scene_data import MAT_PARAMS
 from luxel.materials import BSDF
+from luxel.materials.mix import AMOUNT, FIRST, MAT_MIX, SECOND
 from luxel.textures import bump
 from luxel.textures.bump import (
     BUMP_HEIGHT,
@@ -42,6 +43,7 @@ from luxel.textures.bump import (
 )
 from luxel.textures.texture import texture_eval
 from luxel.util.jit import device
+from luxel.util.rng import hash4, hash_combine, hash_to_float
 from luxel.util.vecmath import cross, dot, neg, normalize, to_local
 
 __all__ = [
@@ -49,6 +51,7 @@ __all__ = [
     "bumped_normal",
     "bumped_normal_at_camera_hit",
     "camera_surface_step",
+    "choose_material",
     "material_bsdf",
     "surface_step",
 ]
@@ -99,12 +102,41 @@ def material_bsdf(scene, mat, u, v):
     return BSDF(scene.plugins, scene.mat_tag[mat], params)
 
 
+#: Nested mixes followed before giving up (a cycle is refused when the scene compiles).
+MAX_MIX_DEPTH = 16
+
+
+@device
+def choose_material(scene, mat, u, v, prim, b1, b2, d):
+    """The material that shades this hit: ``mat``, or, for a ``mix``, one of its two
+    materials (again and again for nested mixes), the second with probability
+    ``amount``, by a hash of the hit (primitive and barycentrics) and the ray's
+    direction, as pbrt-v4's ``MixMaterial::ChooseMaterial`` hashes the point and wo:
+    the same choice for the same ray, whichever integrator asks."""
+    for _ in range(MAX_MIX_DEPTH):
+        if scene.mat_tag[mat] != MAT_MIX:
+            return mat
+        row = material_bsdf(scene, mat, u, v).params
+        amount = row[AMOUNT]
+        if amount <= 0.0:
+            mat = int(row[FIRST])
+        elif amount >= 1.0:
+            mat = int(row[SECOND])
+        else:
+            h = hash4(prim, int(b1 * 16777216.0), int(b2 * 16777216.0), mat)
+            h = hash_combine(hash_combine(h, int((d[0] + 2.0) * 4194304.0)),
+                             int((d[1] + 2.0) * 4194304.0))  # fmt: skip
+            h = hash_combine(h, int((d[2] + 2.0) * 4194304.0))
+            mat = int(row[SECOND]) if hash_to_float(h) < amount else int(row[FIRST])
+    return mat
+
+
 @device
 def surface_step(scene, shape, d, ns, dpdu, dpdv, u, v, prim, b1, b2):
     """The surface step at a hit of ray direction ``d`` on ``shape``: a
     :class:`Shading`. Bump maps use the surface method (exact derivatives along the
     surface's parameters), defined at every vertex of a path."""
-    mat = scene.shape_material[shape]
+    mat = choose_material(scene, scene.shape_material[shape], u, v, prim, b1, b2, d)
     bsdf = material_bsdf(scene, mat, u, v)
     ns = bumped_normal(scene, mat, ns, dpdu, dpdv, u, v, prim, b1, b2)
     s, t = shading_frame(ns, dpdu)
@@ -116,7 +148,7 @@ def camera_surface_step(scene, shape, p, d, ns, dpdu, dpdv, u, v, prim, b1, b2, 
                         rx_d, ry_o, ry_d, pixel):  # fmt: skip
     """:func:`surface_step` at a camera ray's hit, where a height map's screen-space
     bump method (``bump_method``) applies, through the ray differentials."""
-    mat = scene.shape_material[shape]
+    mat = choose_material(scene, scene.shape_material[shape], u, v, prim, b1, b2, d)
     bsdf = material_bsdf(scene, mat, u, v)
     ns = bumped_normal_at_camera_hit(scene, mat, p, ns, dpdu, dpdv, u, v, prim, b1, b2,
                                      d, rx_o, rx_d, ry_o, ry_d, pixel)  # fmt: skip

@@ -26,6 +26,9 @@ dielectric``     lectric`            through, inner reflections
 transmission``   Transmission`       transmission
 ``plastic``      :class:`Plastic`    Mitsuba's smooth plastic:        coat lobe only
                                      Fresnel coat over Lambert
+``mix``          :class:`Mix`        one of two materials per hit     (no BSDF)
+                                     (pbrt-v4), chosen in the
+                                     surface step
 ================ =================== =============================== =================
 
 Reflection-only materials are two-sided (they mirror wo and wi to +z when wo.z < 0 and
@@ -67,6 +70,7 @@ from luxel.materials.diffuse_transmission import (
     DiffuseTransmission,
 )
 from luxel.materials.mirror import MAT_MIRROR, Mirror
+from luxel.materials.mix import MAT_MIX, Mix
 from luxel.materials.plastic import MAT_PLASTIC, Plastic
 from luxel.materials.thin_dielectric import MAT_THIN_DIELECTRIC, ThinDielectric
 
@@ -80,6 +84,7 @@ __all__ = [
     "MAT_THIN_DIELECTRIC",
     "MAT_DIFFUSE_TRANSMISSION",
     "MAT_PLASTIC",
+    "MAT_MIX",
     "Diffuse",
     "BlinnPhong",
     "Mirror",
@@ -88,6 +93,7 @@ __all__ = [
     "ThinDielectric",
     "DiffuseTransmission",
     "Plastic",
+    "Mix",
     "Material",
     "MATERIALS",
     "make_material",

@@ -139,6 +139,8 @@ def bsdf_eta(bsdf, wo, wi):
 def bsdf_base(bsdf):
     """The base colour of ``bsdf`` (its plugin's ``base`` parameter)."""
     plugin = MATERIALS.by_tag(bsdf.tag)
+    if plugin.traits["base"] is None:
+        return (0.0, 0.0, 0.0)
     k = plugin.layout.offset(plugin.traits["base"])
     return (bsdf.params[k], bsdf.params[k + 1], bsdf.params[k + 2])
 
@@ -189,6 +191,8 @@ if not numba.config.DISABLE_JIT:
         check_token(bsdf.types[0])
         lines = ["def base(bsdf):", "    tag = bsdf.tag", "    p = bsdf.params"]
         for plugin in MATERIALS:
+            if plugin.traits["base"] is None:
+                continue
             k = plugin.layout.offset(plugin.traits["base"])
             lines += [f"    if tag == {plugin.tag}:",
                       f"        return (p[{k}], p[{k + 1}], p[{k + 2}])"]  # fmt: skip
@@ -215,7 +219,7 @@ def register_material(
     cls: type,
     *,
     layout: Any,
-    base: str,
+    base: str | None,
     lambertian: bool = False,
     tag: int | None = None,
     **kernels: Any,
@@ -231,9 +235,10 @@ def register_material(
         The registry sets ``cls.tag``.
     layout : Layout
         Its row by name (:class:`luxel.kernel.registry.Layout`).
-    base : str
+    base : str or None
         The RGB parameter that is its base colour: what a scene's plain ``texture``
-        replaces and what the ``albedo`` integrator shows.
+        replaces and what the ``albedo`` integrator shows. None for a material that is
+        no BSDF itself (``mix``: its base colour reads as black).
     lambertian : bool
         ``f = base / pi`` exactly.
     tag : int, optional
@@ -242,7 +247,7 @@ def register_material(
         ``eval``, ``pdf``, ``sample`` and optionally ``is_delta`` and ``eta`` device
         functions.
     """
-    if base not in layout or layout[base].size != 3:
+    if base is not None and (base not in layout or layout[base].size != 3):
         raise ValueError(f"material {name!r}: base {base!r} must be an RGB parameter")
     plugin = MATERIALS.register(
         name, cls, layout=layout, tag=tag,

@@ -55,7 +55,16 @@ def compile_scene(scene: Scene, *, accel: str | None = None) -> SceneData:
             raise LuxelError(
                 err.problem, file=where, element=f"material {name!r}"
             ) from None
-        rows.append(entry.material.params())
+        material = entry.material
+        bind = getattr(material, "bind", None)
+        if bind is not None:  # refers to other materials by name (a mix)
+            try:
+                material = bind(mat_index)
+            except LuxelError as err:
+                raise LuxelError(
+                    err.problem, file=where, element=f"material {name!r}"
+                ) from None
+        rows.append(material.params())
         tags.append(plugin.tag)
         for param, texture in _texture_bindings(plugin, entry, where, name):
             tex_bind.append((len(textures), param.offset, param.size))
@@ -66,6 +75,7 @@ def compile_scene(scene: Scene, *, accel: str | None = None) -> SceneData:
             bumps.append(entry.bump)
     if not rows:
         raise LuxelError("the scene defines no materials", file=where)
+    _check_mix_cycles(names, scene.materials, where)
     texture_tables = build_textures(textures)
     bump_texels, bump_info = build_bump_table(bumps)
 
@@ -189,12 +199,40 @@ def compile_scene(scene: Scene, *, accel: str | None = None) -> SceneData:
     )
 
 
+def _check_mix_cycles(names, materials, where) -> None:
+    """Refuse a mix that contains itself, directly or through other mixes (the surface
+    step would otherwise follow it until its depth limit and shade with nothing)."""
+    refs = {n: tuple(getattr(materials[n].material, "materials", ())) for n in names}
+    done: set[str] = set()
+    for start in names:
+        path: list[str] = []
+        todo = [(start, 0)]
+        while todo:
+            name, depth = todo.pop()
+            del path[depth:]
+            if name in path:
+                chain = " -> ".join([*path[path.index(name) :], name])
+                raise LuxelError(f"mix materials form a cycle: {chain}", file=where,
+                                 element=f"material {start!r}")  # fmt: skip
+            if name in done:
+                continue
+            path.append(name)
+            todo.extend((child, depth + 1) for child in refs.get(name, ()))
+        done.add(start)
+
+
 def _texture_bindings(plugin, entry, where, name):
     """``(Param, ImageTexture)`` for each textured parameter of a material entry: its
     base colour's texture first, then the others by name."""
     out = []
     if entry.texture is not None:
         base = plugin.traits["base"]
+        if base is None:
+            raise LuxelError(
+                f"material type {plugin.name!r} has no base colour to texture",
+                file=where,
+                element=f"material {name!r}",
+            )
         if base in entry.textures:
             raise LuxelError(
                 f"parameter {base!r} is textured twice (as the base texture and by name)",

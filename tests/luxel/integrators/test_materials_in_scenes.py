@@ -263,3 +263,58 @@ def test_direct_equals_path_depth_two_on_every_material():
     path = luxel.render(scene, spp=64, integrator="path", max_depth=2, seed=13)
     assert np.all(np.isfinite(direct.pixels)) and np.all(np.isfinite(path.pixels))
     paired_agree(direct.pixels, path.pixels)
+
+
+# ---- mix: one of two materials per hit ---------------------------------------------
+
+
+@pytest.mark.parametrize("amount", [0.0, 0.3, 1.0])
+def test_mix_shows_the_blend_of_its_two_materials(amount):
+    # A mix of two mirrors: each camera sample shows rho_a L or rho_b L exactly, the
+    # second with probability `amount` (pbrt-v4's MixMaterial), so the image mean is
+    # the blend within its binomial error, and each sample is one of the two values.
+    rho_a, rho_b = np.array([0.9, 0.2, 0.1]), np.array([0.1, 0.3, 0.8])
+    L = np.array([1.0, 1.0, 1.0])
+    scene = luxel.scene_from_dict(
+        {
+            "camera": {"eye": [0, 0, 5], "look_at": [0, 0, 0], "fov": 8},
+            "film": {"resolution": [12, 12], "filter": "box"},
+            "materials": {
+                "a": {"type": "mirror", "reflectance": rho_a.tolist()},
+                "b": {"type": "mirror", "reflectance": rho_b.tolist()},
+                "m": {"type": "mix", "materials": ["a", "b"], "amount": amount},
+            },
+            "shapes": [{"type": "sphere", "radius": 1.0, "material": "m"}],
+            "lights": [{"type": "constant", "radiance": L.tolist()}],
+        }
+    )
+    spp = 64
+    image = luxel.render(scene, spp=spp, integrator="path", seed=3)
+    share = (image.pixels[..., 2].mean() - rho_a[2]) / (rho_b[2] - rho_a[2])
+    n = 12 * 12 * spp
+    assert abs(share - amount) <= 4.5 * math.sqrt(amount * (1 - amount) / n) + 1e-5
+    if amount in (0.0, 1.0):
+        expect = rho_b if amount else rho_a
+        np.testing.assert_allclose(image.pixels, np.broadcast_to(expect * L, (12, 12, 3)),
+                                   rtol=1e-5)  # fmt: skip
+    # The choice hashes the hit and the ray: the same image for the same seed.
+    again = luxel.render(scene, spp=spp, integrator="path", seed=3, threads=1)
+    assert again.pixels.tobytes() == image.pixels.tobytes()
+
+
+def test_mix_errors_name_the_material():
+    def scene(materials):
+        return {
+            "camera": {"eye": [0, 0, 5], "look_at": [0, 0, 0]},
+            "materials": materials,
+            "shapes": [{"type": "sphere", "radius": 1.0, "material": "m"}],
+        }
+
+    d = {"type": "diffuse"}
+    cycle = {"m": {"type": "mix", "materials": ["a", "n"]}, "a": d,
+             "n": {"type": "mix", "materials": ["m", "a"]}}  # fmt: skip
+    with pytest.raises(luxel.LuxelError, match=r"cycle: m -> n -> m"):
+        luxel.render(luxel.scene_from_dict(scene(cycle)), spp=1, resolution=(2, 2))
+    unknown = {"m": {"type": "mix", "materials": ["a", "zz"]}, "a": d}
+    with pytest.raises(luxel.LuxelError, match=r"material 'm'.*undefined material 'zz'"):
+        luxel.render(luxel.scene_from_dict(scene(unknown)), spp=1, resolution=(2, 2))

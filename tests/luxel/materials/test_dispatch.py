@@ -181,9 +181,9 @@ def test_make_material_converts_scene_values():
 
 def test_make_material_unknown_type():
     with pytest.raises(LuxelError) as info:
-        make_material("plastic", {}, file="scene.toml", element="materials.red")
+        make_material("velvet", {}, file="scene.toml", element="materials.red")
     text = str(info.value)
-    assert text.startswith("scene.toml: materials.red: unknown material type 'plastic'")
+    assert text.startswith("scene.toml: materials.red: unknown material type 'velvet'")
     for name in MATERIALS.names():
         assert name in text
 

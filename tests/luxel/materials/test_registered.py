@@ -42,8 +42,9 @@ def test_registered_material(bk, material):
 def test_layout_and_traits(plugin):
     row = plugin.cls().params()
     assert row.shape == (MATERIALS.width,)
-    base = plugin.layout[plugin.traits["base"]]
-    assert base.size == 3 and base.texturable
+    if plugin.traits["base"] is not None:  # None: no BSDF itself (mix)
+        base = plugin.layout[plugin.traits["base"]]
+        assert base.size == 3 and base.texturable
     assert plugin.cls.tag == plugin.tag
     # Every cell a plugin writes is named by its layout.
     named = {c for p in plugin.layout for c in range(p.offset, p.offset + p.size)}

@@ -61,7 +61,8 @@ Plugins
                        ``roughdielectric`` (Walter et al.'s rough interface, GGX or
                        Beckmann), ``thindielectric``,
                        ``plastic`` (Mitsuba's model), ``roughplastic`` (Blinn-Phong,
-                       warned),
+                       warned), ``blendbsdf`` (weight, as luxel's ``mix``: the same
+                       mean, other noise),
                        ``bumpmap``/``normalmap``/``mask`` (the nested BSDF, warned)
     ``texture``        ``bitmap`` (filename, raw, filter_type, to_uv scale and offset),
                        ``checkerboard`` (color0, color1, to_uv scale)
@@ -107,6 +108,7 @@ from luxel.materials import (
     Dielectric,
     Diffuse,
     Mirror,
+    Mix,
     Plastic,
     ThinDielectric,
 )
@@ -1091,10 +1093,22 @@ class _Loader:
             )
         if kind in ("plastic", "roughplastic"):
             return self._plastic(node, p, kind)
+        if kind == "blendbsdf":
+            # (1 - weight) f_0 + weight f_1: luxel's mix picks f_1 with probability
+            # `weight` at each hit, the same image on average (only the noise differs).
+            nested = p.children("bsdf")
+            if len(nested) != 2:
+                raise node.error(f"a blendbsdf holds two BSDFs, found {len(nested)}")
+            base = node.id or "blendbsdf"
+            names = tuple(self.material(n, f"{base}.{i}") for i, n in enumerate(nested))
+            w, w_tex = p.color_or_texture("weight", 0.5, self)
+            if w_tex is not None:
+                return MaterialEntry.textured(Mix(materials=names), amount=w_tex)
+            return MaterialEntry(Mix(materials=names, amount=min(max(w[0], 0.0), 1.0)))
         raise node.error(
             f"unknown bsdf type {kind!r} (luxel reads diffuse, twosided, conductor, "
             "roughconductor, dielectric, thindielectric, roughdielectric, plastic, "
-            "roughplastic, bumpmap, normalmap, mask)"
+            "roughplastic, blendbsdf, bumpmap, normalmap, mask)"
         )
 
     def _ior(self, p: _Params, name: str, default: str) -> float | str:

@@ -32,6 +32,7 @@ and the directive; approximations are one-line :class:`~luxel.errors.LuxelWarnin
     Shape               trianglemesh, plymesh, sphere, disk, bilinearmesh (as triangles)
     Material            diffuse, conductor (eta/k, or reflectance), dielectric
                         (smooth or rough, GGX), thindielectric, diffusetransmission,
+                        mix (one of two materials per hit, as pbrt-v4),
                         coateddiffuse (as blinn_phong),
                         interface / "" (no surface)
     Texture             imagemap, checkerboard, scale, constant
@@ -63,6 +64,7 @@ from luxel.materials import (
     Dielectric,
     Diffuse,
     DiffuseTransmission,
+    Mix,
     ThinDielectric,
 )
 from luxel.materials.conductor import METALS
@@ -648,6 +650,13 @@ class _Loader:
             source=str(self.main),
         )
         used = {s.material for s in self.shapes}
+        todo = list(used)
+        while todo:  # the materials a mix chooses from are used too
+            entry = self.materials.get(todo.pop())
+            for name in getattr(entry.material if entry else None, "materials", ()):
+                if name not in used:
+                    used.add(name)
+                    todo.append(name)
         for name, entry in self.materials.items():
             if entry is not None and name in used:
                 scene.materials[name] = entry
@@ -1148,6 +1157,8 @@ class _Loader:
             else:
                 fields.update(eta=eta, k=k)
             return MaterialEntry(Conductor(**fields))
+        if kind == "mix":
+            return self._mix(d, p)
         if kind == "thindielectric":
             return MaterialEntry(ThinDielectric(int_ior=self._eta(p), ext_ior=1.0))
         if kind == "diffusetransmission":
@@ -1199,6 +1210,27 @@ class _Loader:
                 diffuse=tex,
             )
         raise self._error(d, f'unsupported material type "{kind}"')
+
+    def _mix(self, d: Directive, p: _Params) -> MaterialEntry:
+        """pbrt-v4's ``mix``: one of two named materials per hit (``Mix``)."""
+        q = p.get("materials", "string")
+        if q is None or len(q.values) != 2:
+            raise self._error(d, 'mix needs "string materials" naming two materials')
+        names = tuple(str(v) for v in q.values)
+        for name in names:
+            if name not in self.materials:
+                raise self._error(d, f'mix names unknown material "{name}"')
+            if self.materials[name] is None:
+                raise self._error(d, f'mix of the interface material "{name}"')
+        t = p.by_name.get("amount")
+        if t is not None and t.type == "texture":
+            tex = self._named_texture(d, t, self._where(d))
+            if tex.image is not None:
+                return MaterialEntry.textured(Mix(materials=names), amount=tex.image)
+            amount = (tex.rgb or (0.5,))[0]
+        else:
+            amount = p.real("amount", 0.5)
+        return MaterialEntry(Mix(materials=names, amount=min(max(amount, 0.0), 1.0)))
 
     def _eta(self, p: _Params) -> float:
         """A dielectric's "eta" (float or spectrum; pbrt-v4's default 1.5)."""

@@ -18,6 +18,7 @@ from luxel.materials import (
     Dielectric,
     Diffuse,
     Mirror,
+    Mix,
     Plastic,
     ThinDielectric,
 )
@@ -477,6 +478,22 @@ def test_dielectrics(tmp_path):
         '<float name="alpha_u" value="0.2"/><float name="alpha_v" value="0.05"/></bsdf>',
     ).material
     assert (aniso.alpha_x, aniso.alpha_y, aniso.distribution) == (0.2, 0.05, "ggx")
+
+
+def test_blendbsdf_is_a_mix(tmp_path):
+    s = load(
+        tmp_path,
+        '<shape type="cube"><bsdf type="blendbsdf" id="worn"><float name="weight" '
+        'value="0.3"/><bsdf type="diffuse"/><bsdf type="conductor"/></bsdf></shape>',
+    )
+    m = s.materials[s.shapes[0].material].material
+    assert isinstance(m, Mix) and m.amount == pytest.approx(0.3)
+    assert m.materials == ("worn.0", "worn.1")
+    fails(
+        tmp_path,
+        '<shape type="cube"><bsdf type="blendbsdf"><bsdf type="diffuse"/></bsdf></shape>',
+        "a blendbsdf holds two BSDFs, found 1",
+    )
 
 
 def test_plastic_warns_with_substitute(tmp_path):

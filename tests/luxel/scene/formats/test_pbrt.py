@@ -19,6 +19,7 @@ from luxel.materials import (
     Dielectric,
     Diffuse,
     DiffuseTransmission,
+    Mix,
     ThinDielectric,
 )
 from luxel.scene.compile import compile_scene
@@ -540,6 +541,24 @@ def test_thin_and_diffuse_transmission_and_conductor_reflectance(tmp_path: Path)
     assert c.eta == (1.0, 1.0, 1.0) and math.isclose(c.alpha_x, 0.1)
     for r, k in zip((0.9, 0.5, 0.2), c.k, strict=True):
         assert math.isclose(((1 - 1) ** 2 + k * k) / ((1 + 1) ** 2 + k * k), r)
+
+
+def test_mix_material(tmp_path: Path) -> None:
+    s = load(
+        tmp_path,
+        HEADER
+        + 'MakeNamedMaterial "red" "string type" "diffuse" "rgb reflectance" [.8 0 0]\n'
+        'MakeNamedMaterial "blue" "string type" "diffuse" "rgb reflectance" [0 0 .8]\n'
+        'MakeNamedMaterial "both" "string type" "mix" "string materials" ["red" "blue"] '
+        '"float amount" 0.25\nNamedMaterial "both"\n' + QUAD,
+    )
+    m = s.materials[s.shapes[0].material].material
+    assert isinstance(m, Mix) and m.materials == ("red", "blue") and m.amount == 0.25
+    # The two it chooses from are kept although no shape names them.
+    assert {"red", "blue"} <= set(s.materials)
+    with pytest.raises(LuxelError, match='mix names unknown material "nope"'):
+        load(tmp_path, HEADER + 'MakeNamedMaterial "red" "string type" "diffuse"\n'
+             'Material "mix" "string materials" ["red" "nope"]\n' + QUAD)  # fmt: skip
 
 
 def test_interface_and_unknown_material(tmp_path: Path) -> None:
