@@ -448,11 +448,12 @@ class Registry:
             Statements run before the tag is read (a guard, a local).
         """
         check_token(token)
+        used = self.used_by(token)
         names: dict[str, Any] = dict(env or {})
         lines = [f"def dispatch({signature}):"]
         lines += [f"    {line}" for line in prelude]
         lines.append(f"    tag = {tag}")
-        for plugin in self:
+        for plugin in used:
             fn = plugin.kernels.get(slot)
             if fn is None or (only is not None and not only(plugin)):
                 continue
@@ -463,6 +464,14 @@ class Registry:
         where = f"<luxel {self.family} dispatch {slot}>"
         exec(compile("\n".join(lines) + "\n", where, "exec"), names)
         return names["dispatch"]
+
+    def used_by(self, token: Any) -> list[Plugin]:
+        """The plugins of this family that a kernel typed with ``token`` (a
+        :class:`PluginSetType`) must dispatch to: those its scene uses, or all."""
+        tags = token.tags(self.family) if isinstance(token, PluginSetType) else None
+        if tags is None:
+            return list(self)
+        return [p for p in self if p.tag in tags]
 
     def part(self) -> str:
         """This registry's share of the fingerprint."""
@@ -489,42 +498,73 @@ def _module_digest(module: str) -> str:
 # ---- The plugin-set token ------------------------------------------------------------
 
 
+#: ``((family, (tag, ...)), ...)``: the plugins of some families a scene uses, sorted.
+Used = tuple[tuple[str, tuple[int, ...]], ...]
+
+
 class PluginSet:
     """The registries' state, as a value a compiled scene carries (module docstring).
 
     It holds no data at run time; its Numba type (:class:`PluginSetType`) carries the
     fingerprint, so kernels compiled for other registries are other specialisations.
+
+    ``used`` optionally narrows families to the plugins a scene uses (:meth:`only`):
+    the dispatch chains of those families then hold only their branches, so a scene
+    of Lambertian surfaces does not compile every BSDF luxel has. Each distinct set is
+    its own specialisation, compiled (and cached on disk) once.
     """
 
-    __slots__ = ("fingerprint",)
+    __slots__ = ("fingerprint", "used")
 
-    def __init__(self, fingerprint: str) -> None:
+    def __init__(self, fingerprint: str, used: Used = ()) -> None:
         self.fingerprint = fingerprint
+        self.used = used
+
+    def only(self, **families: Any) -> PluginSet:
+        """This set narrowed to the given tags per family (``material={0, 3}``)."""
+        used = dict(self.used)
+        for family, tags in families.items():
+            used[family] = tuple(sorted({int(t) for t in tags}))
+        return PluginSet(self.fingerprint, tuple(sorted(used.items())))
 
     def __repr__(self) -> str:
-        return f"PluginSet({self.fingerprint})"
+        return f"PluginSet({_type_name(self.fingerprint, self.used)})"
 
     def __eq__(self, other: object) -> bool:
-        return isinstance(other, PluginSet) and other.fingerprint == self.fingerprint
+        return (
+            isinstance(other, PluginSet)
+            and other.fingerprint == self.fingerprint
+            and other.used == self.used
+        )
 
     def __hash__(self) -> int:
-        return hash(self.fingerprint)
+        return hash((self.fingerprint, self.used))
 
     def __reduce__(self):
-        return (PluginSet, (self.fingerprint,))
+        return (PluginSet, (self.fingerprint, self.used))
+
+
+def _type_name(fingerprint: str, used: Used) -> str:
+    parts = [fingerprint] + [f"{f}={','.join(map(str, t))}" for f, t in used]
+    return ";".join(parts)
 
 
 class PluginSetType(types.Type):
-    """Numba type of a :class:`PluginSet`: one per fingerprint."""
+    """Numba type of a :class:`PluginSet`: one per fingerprint and used set."""
 
-    def __init__(self, fingerprint: str) -> None:
+    def __init__(self, fingerprint: str, used: Used = ()) -> None:
         self.fingerprint = fingerprint
-        super().__init__(name=f"PluginSet({fingerprint})")
+        self.used = used
+        super().__init__(name=f"PluginSet({_type_name(fingerprint, used)})")
+
+    def tags(self, family: str) -> tuple[int, ...] | None:
+        """The tags of ``family`` the scene uses, or None for all of them."""
+        return dict(self.used).get(family)
 
 
 @typeof_impl.register(PluginSet)
 def _typeof_plugin_set(val, c):
-    return PluginSetType(val.fingerprint)
+    return PluginSetType(val.fingerprint, val.used)
 
 
 @register_model(PluginSetType)
@@ -539,7 +579,8 @@ def _unbox_plugin_set(typ, obj, c):
 
 @box(PluginSetType)
 def _box_plugin_set(typ, val, c):
-    return c.pyapi.unserialize(c.pyapi.serialize_object(PluginSet(typ.fingerprint)))
+    value = PluginSet(typ.fingerprint, typ.used)
+    return c.pyapi.unserialize(c.pyapi.serialize_object(value))
 
 
 _current: tuple[int, PluginSet] | None = None

@@ -97,6 +97,8 @@ __all__ = [
     "Material",
     "MATERIALS",
     "make_material",
+    "FEATURE_SETS",
+    "feature_set_tags",
     "make_bsdf",
     "register_material",
     "bsdf_base",
@@ -107,6 +109,30 @@ __all__ = [
     "bsdf_pdf",
     "bsdf_sample",
 ]
+
+
+# ---- Feature sets: which BSDFs a scene's kernels compile -----------------------------
+
+#: Nested sets of material types. A compiled scene's kernels dispatch to the smallest
+#: set that holds every material the scene uses (all registered materials if none
+#: does): each BSDF added to a kernel lengthens its cold compile (the path kernel of a
+#: Lambertian scene compiles in about 30 s, against about 60 s with every material),
+#: while each distinct set is a separate specialisation, compiled and cached on its
+#: own. A few nested sets keep both small: the common scenes compile only what they
+#: need, and no scene compiles more than three variants.
+FEATURE_SETS: tuple[tuple[str, ...], ...] = (
+    ("diffuse",),
+    ("diffuse", "blinn_phong", "mirror", "dielectric", "conductor"),
+)
+
+
+def feature_set_tags(names: set[str]) -> tuple[int, ...] | None:
+    """The tags of the smallest :data:`FEATURE_SETS` entry holding the material types
+    ``names``, or None (compile them all)."""
+    for tier in FEATURE_SETS:
+        if names <= set(tier):
+            return tuple(MATERIALS[n].tag for n in tier if n in MATERIALS)
+    return None
 
 
 # ---- Building materials from scene-file values --------------------------------------

@@ -190,7 +190,7 @@ if not numba.config.DISABLE_JIT:
     def _bsdf_base(bsdf):
         check_token(bsdf.types[0])
         lines = ["def base(bsdf):", "    tag = bsdf.tag", "    p = bsdf.params"]
-        for plugin in MATERIALS:
+        for plugin in MATERIALS.used_by(bsdf.types[0]):
             if plugin.traits["base"] is None:
                 continue
             k = plugin.layout.offset(plugin.traits["base"])

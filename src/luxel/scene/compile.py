@@ -12,9 +12,10 @@ import numpy as np
 
 from luxel.accel.geometry import DEFAULT_UV, build_geometry, geometric_normals
 from luxel.errors import LuxelError
+from luxel.kernel.registry import current_plugins
 from luxel.kernel.scene_data import SceneData, empty_scene_data
 from luxel.lights import AreaLight, compile_lights
-from luxel.materials import MATERIALS
+from luxel.materials import MATERIALS, feature_set_tags
 from luxel.scene.model import Scene
 from luxel.shapes.interaction import FLAG_FLIP_NORMALS, FLAG_HAS_NORMALS
 from luxel.shapes.tangents import vertex_tangents
@@ -185,6 +186,7 @@ def compile_scene(scene: Scene, *, accel: str | None = None) -> SceneData:
         shape_light=shape_light,
         shape_flags=shape_flags,
         mat_tag=np.asarray(tags, np.int32),
+        plugins=_plugins(tags),
         mat_params=np.stack(rows).astype(np.float64),
         mat_tex=mat_tex,
         tex_bind=np.asarray(tex_bind, np.int32).reshape(-1, 3),
@@ -197,6 +199,14 @@ def compile_scene(scene: Scene, *, accel: str | None = None) -> SceneData:
         scene_center=center,
         **light_fields,
     )
+
+
+def _plugins(tags: list[int]):
+    """The plugin set a scene's kernels compile with: its materials' feature set
+    (``luxel.materials.FEATURE_SETS``), so that they dispatch only to those BSDFs."""
+    used = feature_set_tags({MATERIALS.by_tag(t).name for t in tags})
+    plugins = current_plugins()
+    return plugins if used is None else plugins.only(material=used)
 
 
 def _check_mix_cycles(names, materials, where) -> None:
