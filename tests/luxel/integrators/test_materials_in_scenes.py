@@ -318,3 +318,78 @@ def test_mix_errors_name_the_material():
     unknown = {"m": {"type": "mix", "materials": ["a", "zz"]}, "a": d}
     with pytest.raises(luxel.LuxelError, match=r"material 'm'.*undefined material 'zz'"):
         luxel.render(luxel.scene_from_dict(scene(unknown)), spp=1, resolution=(2, 2))
+
+
+# ---- plastic against a real slab -----------------------------------------------------
+
+
+def test_plastic_is_a_diffuse_base_under_a_real_glass_slab(stats):
+    # Ground truth from geometry (issue 17): a glass slab with a Lambertian plane inside
+    # it, under a uniform sky, path traced through every internal reflection, reflects
+    # F + (1 - F) rho (1 - F_dr) / (1 - rho F_dr) of the sky at each angle: the albedo
+    # of the nonlinear plastic (which is what pbrt-v4's coateddiffuse with a smooth coat
+    # estimates). The plastic on a bare plane must give the same image.
+    from luxel.materials.fresnel import fresnel_dielectric
+    from luxel.materials.plastic import diffuse_fresnel_reflectance
+
+    rho, eta = 0.6, 1.5
+    camera = {"eye": [0, 2, 2], "look_at": [0, 0, 0], "fov": 6}
+    res = (8, 8)
+    sky = [{"type": "constant", "radiance": 1.0}]
+    slab = luxel.scene_from_dict(
+        {
+            "camera": camera,
+            "film": {"resolution": list(res), "filter": POINT_FILTER},
+            "materials": {
+                "glass": {"type": "dielectric", "int_ior": eta},
+                "base": {"type": "diffuse", "reflectance": rho},
+            },
+            "shapes": [
+                {
+                    "type": "cube",
+                    "material": "glass",
+                    "transform": [{"scale": [30, 0.05, 30]}],
+                },
+                {
+                    "type": "rectangle",
+                    "material": "base",
+                    "transform": [
+                        {"scale": 30},
+                        {"rotate": [1, 0, 0], "angle": -90},
+                        {"translate": [0, -0.04, 0]},
+                    ],
+                },
+            ],  # fmt: skip
+            "lights": sky,
+        }
+    )
+    coated = luxel.scene_from_dict(
+        {
+            "camera": camera,
+            "film": {"resolution": list(res), "filter": POINT_FILTER},
+            "materials": {
+                "p": {
+                    "type": "plastic",
+                    "diffuse_reflectance": rho,
+                    "int_ior": eta,
+                    "nonlinear": True,
+                },
+            },
+            "shapes": [
+                {
+                    "type": "rectangle",
+                    "material": "p",
+                    "transform": [{"scale": 30}, {"rotate": [1, 0, 0], "angle": -90}],
+                },
+            ],  # fmt: skip
+            "lights": sky,
+        }
+    )
+    cos_o = -pixel_rays(camera, *res)[..., 1]  # the normal is +y
+    F = np.vectorize(lambda c: fresnel_dielectric(c, eta))(cos_o)
+    fdr = diffuse_fresnel_reflectance(1.0 / eta)
+    expect = F + (1.0 - F) * rho * (1.0 - fdr) / (1.0 - rho * fdr)
+    for scene, spp in ((slab, 2048), (coated, 256)):
+        image = luxel.render(scene, spp=spp, integrator="path", max_depth=200, seed=5)
+        mean, err = stats(image.pixels - expect[..., None])
+        assert np.all(np.abs(mean) <= 4.5 * err + 2e-3), (mean, err)

@@ -33,7 +33,8 @@ and the directive; approximations are one-line :class:`~luxel.errors.LuxelWarnin
     Material            diffuse, conductor (eta/k, or reflectance), dielectric
                         (smooth or rough, GGX), thindielectric, diffusetransmission,
                         mix (one of two materials per hit, as pbrt-v4),
-                        coateddiffuse (as blinn_phong),
+                        coateddiffuse (smooth coat: as plastic; rough: as
+                        blinn_phong),
                         interface / "" (no surface)
     Texture             imagemap, checkerboard, scale, constant
     LightSource         point, spot, distant, infinite (L, or an equal-area octahedral
@@ -65,9 +66,11 @@ from luxel.materials import (
     Diffuse,
     DiffuseTransmission,
     Mix,
+    Plastic,
     ThinDielectric,
 )
 from luxel.materials.conductor import METALS
+from luxel.materials.microfacet import SMOOTH_ALPHA
 from luxel.scene.formats.pbrt_tokens import Token, tokenize
 from luxel.scene.model import MaterialEntry, RenderSettings, Scene, Shape
 from luxel.shapes.mesh import TriangleMesh, disk
@@ -1186,9 +1189,29 @@ class _Loader:
             rgb, tex = self._color(d, p, "reflectance", (0.5, 0.5, 0.5))
             ax, ay = self._roughness(d, p)
             coat_eta = self._float(d, p, "eta", 1.5)
+            medium = p.has("albedo")
             for name in ("thickness", "albedo", "g", "maxdepth", "nsamples", "seed"):
                 if p.has(name):
                     p.get(name)
+            if max(ax, ay) < SMOOTH_ALPHA:
+                # A smooth coat over a Lambertian base, every internal reflection
+                # summed, is Mitsuba's plastic in its nonlinear form: the expectation of
+                # pbrt-v4's random walk when the layer has no medium and no thickness.
+                self._warn(
+                    d,
+                    "coateddiffuse with a smooth coat rendered as plastic (nonlinear; "
+                    "pbrt-v4's thickness attenuation and 10-bounce walk left out"
+                    + ("; the medium between the layers ignored)" if medium else ")"),
+                )
+                return MaterialEntry.textured(
+                    Plastic(
+                        diffuse_reflectance=rgb,
+                        int_ior=coat_eta,
+                        ext_ior=1.0,
+                        nonlinear=True,
+                    ),  # fmt: skip
+                    diffuse_reflectance=tex,
+                )
             f0 = ((coat_eta - 1.0) / (coat_eta + 1.0)) ** 2
             alpha = max(math.sqrt(ax * ay), 1e-3)
             # Blinn-Phong exponent matching a GGX/Beckmann width: n = 2 / alpha^2 - 2

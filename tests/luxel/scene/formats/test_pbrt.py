@@ -20,6 +20,7 @@ from luxel.materials import (
     Diffuse,
     DiffuseTransmission,
     Mix,
+    Plastic,
     ThinDielectric,
 )
 from luxel.scene.compile import compile_scene
@@ -490,9 +491,11 @@ def test_materials(tmp_path: Path) -> None:
             + 'Material "dielectric" "spectrum eta" "glass-BK7" "float roughness" 0.1\n'
             + QUAD
             + 'Material "coateddiffuse" "rgb reflectance" [.5 .5 .5] '
-            '"float roughness" 0\n'
+            '"float roughness" 0.01\n'
             + QUAD
             + 'MakeNamedMaterial "n" "string type" "diffuse"\nNamedMaterial "n"\n'
+            + QUAD
+            + 'Material "coateddiffuse" "rgb reflectance" [.4 .3 .2] "float eta" 1.6\n'
             + QUAD,
         )
     assert m[0].material == Diffuse(reflectance=(0.1, 0.2, 0.3))
@@ -509,10 +512,14 @@ def test_materials(tmp_path: Path) -> None:
     assert isinstance(m[5].material, BlinnPhong)
     assert math.isclose(m[5].material.specular[0], 0.04)
     assert m[6].material == Diffuse()
+    # A smooth coat (pbrt-v4's default roughness 0) is the nonlinear plastic.
+    assert m[7].material == Plastic(diffuse_reflectance=(0.4, 0.3, 0.2), int_ior=1.6,
+                                    nonlinear=True)  # fmt: skip
     text = " | ".join(str(w.message) for w in record)
     assert 'Conductor(material="Au")' in text
     assert "smooth dielectric" not in text
     assert "coateddiffuse approximated by blinn_phong" in text
+    assert "coateddiffuse with a smooth coat rendered as plastic" in text
     assert isinstance(m[1].material, Conductor)
 
 
