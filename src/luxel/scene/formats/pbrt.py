@@ -34,7 +34,7 @@ and the directive; approximations are one-line :class:`~luxel.errors.LuxelWarnin
                         (smooth or rough, GGX), thindielectric, diffusetransmission,
                         mix (one of two materials per hit, as pbrt-v4),
                         coateddiffuse (smooth coat: as plastic; rough: as
-                        blinn_phong),
+                        blinn_phong); "normalmap" on any of them
                         interface / "" (no surface)
     Texture             imagemap, checkerboard, scale, constant
     LightSource         point, spot, distant, infinite (L, or an equal-area octahedral
@@ -75,6 +75,7 @@ from luxel.scene.formats.pbrt_tokens import Token, tokenize
 from luxel.scene.model import MaterialEntry, RenderSettings, Scene, Shape
 from luxel.shapes.mesh import TriangleMesh, disk
 from luxel.textures import ImageTexture
+from luxel.textures.bump import BumpMap
 from luxel.util import transform as tf
 from luxel.util.limits import MAX_INCLUDES, MAX_SCENE_TRIANGLES
 from luxel.util.memory import BYTES_PER_TRIANGLE
@@ -1119,10 +1120,10 @@ class _Loader:
         return p.real(name, default)
 
     def _material(self, d: Directive, kind: str, p: _Params) -> MaterialEntry | None:
-        for ignored in ("displacement", "normalmap"):
-            if p.has(ignored):
-                p.get(ignored)
-                self._warn(d, f'"{ignored}" is not supported and was ignored')
+        if p.has("displacement"):
+            p.get("displacement")
+            self._warn(d, '"displacement" is not supported and was ignored')
+        bump = self._normal_map(d, p) if p.has("normalmap") else None
         try:
             entry = self._build_material(d, kind, p)
         except LuxelError as err:
@@ -1130,7 +1131,20 @@ class _Loader:
                 raise self._error(d, err.problem) from None
             raise
         p.unused()
+        if entry is not None and bump is not None:
+            entry = replace(entry, bump=bump)
         return entry
+
+    def _normal_map(self, d: Directive, p: _Params) -> BumpMap | None:
+        """pbrt-v4's ``"string normalmap"``: a tangent-space normal map read with the
+        linear encoding, n = 2 rgb - 1, x along dp/du and z along the shading normal,
+        the image's top row at v = 1 (pbrt-v4 ``NormalMap``): luxel's normal-map
+        convention (``textures.bump``), at scale 1."""
+        path = self._resolve(d, p.string("normalmap", ""))
+        if not path.exists():
+            self._warn(d, f"normal map not found ({path}); the material is left smooth")
+            return None
+        return BumpMap(2.0 * read_image(path, srgb=False) - 1.0, 1.0)
 
     def _roughness(self, d: Directive, p: _Params) -> tuple[float, float]:
         r = self._float(d, p, "roughness", 0.0)

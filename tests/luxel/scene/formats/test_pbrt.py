@@ -568,6 +568,34 @@ def test_mix_material(tmp_path: Path) -> None:
              'Material "mix" "string materials" ["red" "nope"]\n' + QUAD)  # fmt: skip
 
 
+def test_normalmap_on_a_material(tmp_path: Path) -> None:
+    from PIL import Image
+
+    # A normal map tilted toward +u everywhere, stored as pbrt-v4 reads it: linear
+    # codes, n = 2 rgb - 1; and a flat one.
+    tilted = np.array([0.6, 0.0, 0.8])
+    for name, n in (("tilt.png", tilted), ("flat.png", np.array([0.0, 0.0, 1.0]))):
+        codes = np.round((n + 1.0) / 2.0 * 255.0).astype(np.uint8)
+        Image.fromarray(np.tile(codes, (4, 4, 1))).save(tmp_path / name)
+    uv = '"point2 uv" [ 0 0  1 0  1 1  0 1 ] '
+    quad = QUAD.replace('"integer indices"', uv + '"integer indices"')
+    images = {}
+    for name in ("tilt.png", "flat.png", None):
+        nm = f'"string normalmap" "{name}"' if name else ""
+        s = load(tmp_path, HEADER + f'Material "diffuse" {nm}\n' + quad)
+        bump = s.materials[s.shapes[0].material].bump
+        if name == "tilt.png":
+            np.testing.assert_allclose(bump.texels[0, 0], tilted, atol=2 / 255)
+        images[name] = luxel.render(s, spp=1, resolution=(4, 4), integrator="normal")
+    # The flat map shades as no map (to its 8-bit codes: 128 is 0.0039, not 0); the
+    # tilted one turns the normals.
+    flat, none, tilt = (images[k].pixels for k in ("flat.png", None, "tilt.png"))
+    np.testing.assert_allclose(flat, none, atol=5e-3)
+    assert np.abs(tilt - none).max() > 0.1
+    with pytest.warns(LuxelWarning, match="normal map not found"):
+        load(tmp_path, HEADER + 'Material "diffuse" "string normalmap" "no.png"\n' + QUAD)
+
+
 def test_interface_and_unknown_material(tmp_path: Path) -> None:
     with pytest.warns(LuxelWarning, match="interface material"):
         s = load(
