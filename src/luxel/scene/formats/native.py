@@ -59,6 +59,11 @@ def load_toml(path: str | Path) -> Scene:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise LuxelError(f"malformed TOML: {err}", file=path) from None
+    except ValueError as err:
+        # tomllib converts integer literals with int(), which refuses more than
+        # sys.get_int_max_str_digits() (4300) digits: a number no scene needs.
+        raise LuxelError(f"a number in the file is too long to read ({err})",
+                         file=path) from None  # fmt: skip
     except RecursionError:
         raise LuxelError(
             "arrays or tables nested more deeply than luxel reads", file=path

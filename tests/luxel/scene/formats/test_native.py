@@ -81,6 +81,8 @@ def test_minimal_scene_and_dict_api(tmp_path):
     "text, fragment",
     [
         ("[camera\n", "malformed TOML"),
+        # tomllib's int() refuses over 4300 digits (found by the fuzz suite).
+        (MINIMAL + "seed = " + "9" * 5000 + "\n", "a number in the file is too long"),
         (MINIMAL + "colour = 1\n", "unknown key 'colour'"),
         (MINIMAL.replace('type = "sphere"', 'type = "torus"'), "unknown shape type"),
         (MINIMAL + '[integrator]\ntype = "photon"\n', "unknown integrator 'photon'"),
