@@ -70,12 +70,13 @@ from luxel.materials.microfacet import (
     MASKINGS,
     SMOOTH_ALPHA,
     ggx_is_smooth,
+    lobe_widths,
     mf_d,
     mf_g,
     mf_pdf,
     mf_sample,
 )
-from luxel.materials.validation import real, rgb
+from luxel.materials.validation import rgb
 from luxel.util.jit import device
 from luxel.util.vecmath import normalize, reflect
 
@@ -160,18 +161,8 @@ class Conductor:
             eta = rgb("eta", self.eta, lo=0.0, lo_open=True)
         if self.k is not None:
             k = rgb("k", self.k)
-        if self.masking not in MASKINGS:
-            raise LuxelError(
-                f"unknown 'masking' {self.masking!r}; known: " + ", ".join(MASKINGS)
-            )
-        if self.distribution not in DISTRIBUTIONS:
-            raise LuxelError(
-                f"unknown 'distribution' {self.distribution!r}; known: "
-                + ", ".join(DISTRIBUTIONS)
-            )
-        alpha = real("alpha", self.alpha, lo=0.0)
-        ax = alpha if self.alpha_x is None else real("alpha_x", self.alpha_x, lo=0.0)
-        ay = alpha if self.alpha_y is None else real("alpha_y", self.alpha_y, lo=0.0)
+        alpha, ax, ay = lobe_widths(self.distribution, self.masking, self.alpha,
+                                    self.alpha_x, self.alpha_y)  # fmt: skip
         for name, value in (
             ("material", key),
             ("eta", eta),

@@ -85,6 +85,7 @@ from luxel.materials.microfacet import (
     MASKINGS,
     SMOOTH_ALPHA,
     ggx_is_smooth,
+    lobe_widths,
     mf_d,
     mf_g,
     mf_pdf,
@@ -186,21 +187,10 @@ class Dielectric:
         object.__setattr__(self, "ext_ior", ior_value("ext_ior", self.ext_ior))
         for name in ("specular_reflectance", "specular_transmittance"):
             object.__setattr__(self, name, rgb(name, getattr(self, name), hi=1.0))
-        if self.masking not in MASKINGS:
-            raise LuxelError(
-                f"unknown 'masking' {self.masking!r}; known: " + ", ".join(MASKINGS)
-            )
-        if self.distribution not in DISTRIBUTIONS:
-            raise LuxelError(
-                f"unknown 'distribution' {self.distribution!r}; known: "
-                + ", ".join(DISTRIBUTIONS)
-            )
-        alpha = real("alpha", self.alpha, lo=0.0)
-        for name in ("alpha_x", "alpha_y"):
-            value = getattr(self, name)
-            value = alpha if value is None else real(name, value, lo=0.0)
+        widths = lobe_widths(self.distribution, self.masking, self.alpha, self.alpha_x,
+                             self.alpha_y)  # fmt: skip
+        for name, value in zip(("alpha", "alpha_x", "alpha_y"), widths, strict=True):
             object.__setattr__(self, name, value)
-        object.__setattr__(self, "alpha", alpha)
 
     @property
     def smooth(self) -> bool:

@@ -51,6 +51,8 @@ from __future__ import annotations
 
 import math
 
+from luxel.errors import LuxelError
+from luxel.materials.validation import real
 from luxel.util.jit import device
 from luxel.util.vecmath import cross, normalize
 
@@ -60,6 +62,7 @@ __all__ = [
     "SEPARABLE",
     "MASKINGS",
     "mf_g",
+    "lobe_widths",
     "GGX",
     "BECKMANN",
     "DISTRIBUTIONS",
@@ -95,6 +98,28 @@ CORRELATED = 0
 SEPARABLE = 1
 #: Masking-shadowing forms by the name materials take (module docstring).
 MASKINGS = {"correlated": CORRELATED, "separable": SEPARABLE}
+
+
+def lobe_widths(
+    distribution: str,
+    masking: str,
+    alpha: float,
+    alpha_x: float | None,
+    alpha_y: float | None,
+) -> tuple[float, float, float]:
+    """A rough material's lobe parameters checked: ``(alpha, alpha_x, alpha_y)``, the
+    axes defaulting to ``alpha``; an unknown distribution or masking name, or a
+    negative width, is a :class:`LuxelError` naming the parameter."""
+    if masking not in MASKINGS:
+        raise LuxelError(f"unknown 'masking' {masking!r}; known: " + ", ".join(MASKINGS))
+    if distribution not in DISTRIBUTIONS:
+        raise LuxelError(
+            f"unknown 'distribution' {distribution!r}; known: " + ", ".join(DISTRIBUTIONS)
+        )
+    alpha = real("alpha", alpha, lo=0.0)
+    ax = alpha if alpha_x is None else real("alpha_x", alpha_x, lo=0.0)
+    ay = alpha if alpha_y is None else real("alpha_y", alpha_y, lo=0.0)
+    return alpha, ax, ay
 
 
 @device

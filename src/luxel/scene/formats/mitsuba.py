@@ -1055,33 +1055,10 @@ class _Loader:
             ext_ior = self._ior(p, "ext_ior", "air")
             refl, refl_tex = p.color_or_texture("specular_reflectance", 1.0, self)
             trans, trans_tex = p.color_or_texture("specular_transmittance", 1.0, self)
-            if kind == "thindielectric":
-                return MaterialEntry.textured(
-                    ThinDielectric(
-                        int_ior=int_ior,
-                        ext_ior=ext_ior,
-                        specular_reflectance=refl,
-                        specular_transmittance=trans,
-                    ),
-                    specular_reflectance=refl_tex,
-                    specular_transmittance=trans_tex,
-                )
-            rough: dict[str, Any] = {}
-            if kind == "roughdielectric":
-                rough["masking"] = "separable"  # Mitsuba's G: smith_g1 x smith_g1
-                rough["distribution"] = p.string("distribution", "beckmann")
-                if rough["distribution"] not in ("beckmann", "ggx"):
-                    raise p.error(
-                        f"unknown distribution {rough['distribution']!r}", "distribution"
-                    )
-                p.ignore("sample_visible")
-                if p.has("alpha_u") or p.has("alpha_v"):
-                    rough["alpha_x"] = p.float("alpha_u", 0.1)
-                    rough["alpha_y"] = p.float("alpha_v", 0.1)
-                else:
-                    rough["alpha"] = p.float("alpha", 0.1)
+            cls = ThinDielectric if kind == "thindielectric" else Dielectric
+            rough = self._rough_lobe(p) if kind == "roughdielectric" else {}
             return MaterialEntry.textured(
-                Dielectric(
+                cls(
                     int_ior=int_ior,
                     ext_ior=ext_ior,
                     specular_reflectance=refl,
@@ -1111,6 +1088,22 @@ class _Loader:
             "roughplastic, blendbsdf, bumpmap, normalmap, mask)"
         )
 
+    @staticmethod
+    def _rough_lobe(p: _Params) -> dict[str, Any]:
+        """A rough Mitsuba BSDF's microfacet parameters as luxel's fields: Mitsuba's
+        defaults (Beckmann, alpha 0.1) and its separable masking G1 x G1."""
+        lobe: dict[str, Any] = {"masking": "separable"}
+        distribution = lobe["distribution"] = p.string("distribution", "beckmann")
+        if distribution not in ("beckmann", "ggx"):
+            raise p.error(f"unknown distribution {distribution!r}", "distribution")
+        p.ignore("sample_visible")
+        if p.has("alpha_u") or p.has("alpha_v"):
+            lobe["alpha_x"] = p.float("alpha_u", 0.1)
+            lobe["alpha_y"] = p.float("alpha_v", 0.1)
+        else:
+            lobe["alpha"] = p.float("alpha", 0.1)
+        return lobe
+
     def _ior(self, p: _Params, name: str, default: str) -> float | str:
         prop = p.node.props.get(name)
         if prop is None:
@@ -1124,18 +1117,11 @@ class _Loader:
         spec, tex = p.color_or_texture("specular_reflectance", 1.0, self)
         eta = p.color("eta", 0.0) if p.has("eta") else None
         k = p.color("k", 0.0) if p.has("k") else None
-        alpha_x = alpha_y = 0.0
-        distribution = "ggx"
+        lobe = {"distribution": "ggx", "masking": "separable"}
         if kind == "roughconductor":
-            distribution = p.string("distribution", "beckmann")
-            if distribution not in ("beckmann", "ggx"):
-                raise p.error(f"unknown distribution {distribution!r}", "distribution")
-            p.ignore("sample_visible")
-            if p.has("alpha_u") or p.has("alpha_v"):
-                alpha_x = p.float("alpha_u", 0.1)
-                alpha_y = p.float("alpha_v", 0.1)
-            else:
-                alpha_x = alpha_y = p.float("alpha", 0.1)
+            lobe = self._rough_lobe(p)
+        alpha_x = lobe.get("alpha_x", lobe.get("alpha", 0.0))
+        alpha_y = lobe.get("alpha_y", lobe.get("alpha", 0.0))
         if eta is None and k is None and preset == "none":
             # Mitsuba's "none": eta 0, k 1, a perfect mirror.
             if alpha_x == 0.0 and alpha_y == 0.0:
@@ -1165,8 +1151,8 @@ class _Loader:
                 alpha_x=alpha_x,
                 alpha_y=alpha_y,
                 specular_reflectance=spec,
-                distribution=distribution,
-                masking="separable",  # Mitsuba's G: smith_g1 x smith_g1
+                distribution=lobe["distribution"],
+                masking=lobe["masking"],
             ),
             specular_reflectance=tex,
         )
